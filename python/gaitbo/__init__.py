@@ -9,7 +9,7 @@ for experiments outside Python's control), :class:`GaussianProcess`, and the inn
 :func:`lbfgs` and :func:`direct`.
 """
 
-from gaitbo import fox, journal, lab, plotting, problems, testfns
+from gaitbo import fox, journal, lab, plotting, problems, rmp, testfns
 from gaitbo._bayesopt import BayesOpt, minimize
 from gaitbo._core import __version__
 from gaitbo._direct import direct
@@ -32,5 +32,6 @@ __all__ = [
     "minimize",
     "plotting",
     "problems",
+    "rmp",
     "testfns",
 ]

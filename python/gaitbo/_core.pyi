@@ -233,3 +233,71 @@ class Optimizer:
     def set_seed(self, seed: int) -> None: ...
     def set_init_used(self, k: int) -> None: ...
     def model(self) -> dict[str, Any] | None: ...
+
+# --- rhythmic motor primitives and the three-link biped (crates/gaitbo-py/src/rmp.rs) ---
+def rmp_demonstration(
+    seed: int,
+    amplitude: float,
+    torso: float,
+    period: float,
+    dt: float,
+    cycles: int,
+    noise: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+def rmp_analyze(y: NDArray[np.float64], dt: float) -> dict[str, Any]: ...
+def rmp_rollout(
+    weights: NDArray[np.float64],
+    tau: float,
+    g: float,
+    r: float,
+    q0: float,
+    qd0: float,
+    phi0: float,
+    dt: float,
+    n: int,
+    alpha_z: float = 25.0,
+    beta_z: float | None = None,
+    h: float | None = None,
+    substeps: int = 2,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+def rmp_fit(
+    y: NDArray[np.float64],
+    dt: float,
+    n_basis: int,
+    tau: float,
+    g: float,
+    r: float,
+    alpha_z: float = 25.0,
+    beta_z: float | None = None,
+    h: float | None = None,
+    phi0: float = 0.0,
+    method: str = "lwr",
+) -> NDArray[np.float64]: ...
+def biped_walk(
+    weights: NDArray[np.float64],
+    tau: float,
+    g: NDArray[np.float64],
+    r: NDArray[np.float64],
+    alpha_z: float = 25.0,
+    beta_z: float | None = None,
+    h: float | None = None,
+    kp: float = 1600.0,
+    kd: float = 80.0,
+    max_steps: int = 30,
+    dt: float = 1e-3,
+    theta1_dot0: float = 1.0,
+    max_step_time: float = 3.0,
+    min_hip_height: float = 0.7,
+    max_torso: float = 1.3962634015954636,
+    mid_stance: float = 0.75,
+    record_every: int = 10,
+    n_grid: int = 512,
+    settle_cycles: int = 6,
+) -> dict[str, Any]: ...
+def biped_accel(
+    q: NDArray[np.float64], qd: NDArray[np.float64], u: NDArray[np.float64]
+) -> NDArray[np.float64]: ...
+def biped_energy(q: NDArray[np.float64], qd: NDArray[np.float64]) -> float: ...
+def biped_impact(
+    q: NDArray[np.float64], qd: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...

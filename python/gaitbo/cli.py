@@ -104,10 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=lambda a: _fox_sim(a.fox_sim_args))
 
     from gaitbo import lab
-    from gaitbo.experiments import fox, lqr
+    from gaitbo.experiments import fox, lqr, rmp
 
     fox.add_parser(sub)
     lqr.add_parser(sub)
+    rmp.add_parser(sub)
     lab.add_parsers(sub)
     return parser
 

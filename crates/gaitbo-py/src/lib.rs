@@ -13,6 +13,7 @@ mod gp;
 mod lbfgs;
 mod lqr;
 mod optimizer;
+mod rmp;
 
 /// The compiled core of gaitbo. Import `gaitbo`, not this module.
 #[pymodule]
@@ -24,5 +25,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     lbfgs::register(m)?;
     lqr::register(m)?;
     optimizer::register(m)?;
+    rmp::register(m)?;
     Ok(())
 }
