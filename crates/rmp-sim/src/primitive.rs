@@ -13,9 +13,9 @@ use std::f64::consts::PI;
 pub const DEFAULT_ALPHA_Z: f64 = 25.0;
 
 /// Default basis width for `n` basis functions: `h = 2.5 n`. Measured on the paper's
-/// demonstration (docs/rmp.md): wider bases (e.g. neighbours crossing at half height,
-/// `h = 3.6` for `n = 5`) make the classical LWR fit over-smooth (its error rises about 2.5x),
-/// narrower ones make the forcing step-like.
+/// demonstration (`benchmarks/rmp_width.py`, docs/rmp.md): wider bases (e.g. neighbours
+/// crossing at half height, `h = 3.6` for `n = 5`) make the classical LWR fit over-smooth
+/// (its imitation error rises 1.8x), narrower ones (`h = 20`) raise it again.
 pub fn default_width(n: usize) -> f64 {
     2.5 * n as f64
 }

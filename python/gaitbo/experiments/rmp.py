@@ -263,10 +263,13 @@ def _figures(
 
     pts = wk["points"]
     t = wk["t"]
-    fig, ax = plt.subplots(figsize=(10, 2.6))
-    every = max(1, int(round(0.12 / max(np.median(np.diff(t)), 1e-9))))
-    for i in range(0, len(t), every):
-        _stick(ax, pts[i], alpha=0.25 + 0.75 * i / len(t), left=bool(wk["stance_left"][i]))
+    fig, ax = plt.subplots(figsize=(12, 2.4))
+    # One figure at the start of every step (just after each impact), and the last pose.
+    starts = [0] + [i for i in range(1, len(t)) if wk["stance_left"][i] != wk["stance_left"][i - 1]]
+    for k, i in enumerate(starts):
+        _stick(
+            ax, pts[i], alpha=0.3 + 0.7 * k / max(len(starts), 1), left=bool(wk["stance_left"][i])
+        )
     _stick(ax, pts[-1], alpha=1.0, left=bool(wk["stance_left"][-1]))
     ax.axhline(0, color="k", lw=1)
     ax.set_aspect("equal")
