@@ -34,9 +34,13 @@ pub struct FitSpec {
     pub phi0: f64,
 }
 
-/// Central-difference velocity and acceleration of `y` sampled every `dt`.
+/// Central-difference velocity and acceleration of `y` sampled every `dt` (zeros for fewer
+/// than 2 samples).
 pub fn derivatives(y: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
     let n = y.len();
+    if n < 2 {
+        return (vec![0.0; n], vec![0.0; n]);
+    }
     let mut v = vec![0.0; n];
     let mut a = vec![0.0; n];
     for (k, vk) in v.iter_mut().enumerate() {
@@ -140,4 +144,21 @@ pub fn fit_least_squares(y: &[f64], dt: f64, spec: &FitSpec) -> Result<Vec<f64>>
         .ok_or(Error::NotPositiveDefinite { max_jitter: 0.0 })?
         .solve(&atb);
     Ok(sol.iter().copied().collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivatives_are_exact_for_a_quadratic_inside() {
+        let dt = 0.1;
+        let y: Vec<f64> = (0..20).map(|k| (k as f64 * dt).powi(2)).collect();
+        let (v, a) = derivatives(&y, dt);
+        for k in 1..19 {
+            assert!((v[k] - 2.0 * k as f64 * dt).abs() < 1e-12);
+            assert!((a[k] - 2.0).abs() < 1e-9);
+        }
+        assert_eq!(derivatives(&[], dt).0.len(), 0);
+    }
 }
