@@ -124,7 +124,7 @@ def main() -> None:
         f"mse in 1e-4 rad^2 (the noise variance is {1e4 * np.radians(1.0) ** 2:.2f}e-4). "
         f"Per-joint ratio BO/LWR: median {np.median(ratios):.2f}, worst {ratios.max():.2f}; "
         f"joint (15-D) ratio: median {np.median(jr):.2f}, worst {jr.max():.2f}. "
-        f"Walks of 30 steps without a fall (BO per-joint): "
+        f"Walks of {a.max_steps} steps without a fall (BO per-joint): "
         f"{sum(r['walk_steps']['bo_per_joint'] >= a.max_steps for r in rows)}/{len(rows)}. "
         f"Wall time {wall:.0f} s with {a.workers} workers.",
     ]
