@@ -19,9 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import gaitbo
+import numpy as np
 from gaitbo.journal import read_journal
 
 # The "experiment": a program of its own. It fails (exit status 3) in one corner of the box,
@@ -69,9 +68,11 @@ def main(argv: list[str] | None = None) -> int:
         cost, reason = run_experiment(x)
         if cost is None:
             opt.tell(x, failed=True, reason=reason)
+            outcome = f"failed ({reason})"
         else:
             opt.tell(x, cost)
-        print(f"trial {opt.n_evaluated - 1}: x = {np.round(x, 3).tolist()} -> {cost if cost is not None else reason}")
+            outcome = f"{cost:.6f}"
+        print(f"trial {opt.n_evaluated - 1}: x = {np.round(x, 3).tolist()} -> {outcome}")
 
     x_best, mean, std = opt.recommend()
     contents = read_journal(journal)

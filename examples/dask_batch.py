@@ -16,9 +16,8 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
-
 import gaitbo
+import numpy as np
 from gaitbo import testfns
 
 
@@ -33,9 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/dask"), help="output folder")
     ap.add_argument("--evals", type=int, help="evaluation budget (40; --quick: 8)")
     ap.add_argument("--workers", type=int, help="Dask workers = batch size (4; --quick: 2)")
-    ap.add_argument(
-        "--processes", action="store_true", help="worker processes (default: threads)"
-    )
+    ap.add_argument("--processes", action="store_true", help="worker processes (default: threads)")
     ap.add_argument("--quick", action="store_true", help="small budget (also GAITBO_QUICK=1)")
     args = ap.parse_args(argv)
     quick = args.quick or os.environ.get("GAITBO_QUICK") == "1"

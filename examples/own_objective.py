@@ -17,9 +17,8 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
-
 import gaitbo
+import numpy as np
 
 OPTIMUM = np.array([0.3, -1.0, 2.0])
 BOUNDS = [(-1.0, 1.0), (-3.0, 3.0), (0.0, 5.0)]  # one (lo, hi) per parameter

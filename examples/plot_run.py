@@ -19,9 +19,8 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
-
 import gaitbo
+import numpy as np
 from gaitbo import testfns
 from gaitbo.journal import read_journal
 from gaitbo.plotting import plot_best_so_far, plot_predicted_band

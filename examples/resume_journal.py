@@ -22,9 +22,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import gaitbo
+import numpy as np
 from gaitbo import testfns
 from gaitbo.journal import read_journal
 

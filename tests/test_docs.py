@@ -10,8 +10,10 @@
    * ``toml``: must parse (``tomllib``); a space file (``[parameters]``) must load with
      :func:`gaitbo.lab.parse_space`;
    * ``json``: must parse, as one document or as JSON lines;
-   * ``text``, ``rust`` and ``pysig``: not run (output, Rust shown for reading, signatures).
-     Rust code is tested where it lives (``cargo test --doc``, ``crates/*/examples``).
+   * ``rust``: must be a verbatim excerpt of a tested Rust file (``crates/*/examples/*.rs``,
+     run by ``cargo build --examples`` and the commands next to them, or the crate-level docs
+     in ``crates/*/src/lib.rs``, run by ``cargo test --doc``), so the Rust shown is tested;
+   * ``text`` and ``pysig``: not run (output, signatures).
 
    A block without a language tag fails the test. The blocks of one file run in order in one
    temporary folder (with ``examples/`` and ``benchmarks/`` linked into it), so a block may use
@@ -59,8 +61,12 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC_FILES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 REFERENCE = ROOT / "docs" / "reference.md"
 RUN_LANGS = {"python", "sh", "bash", "console", "pycon"}
-CHECK_LANGS = {"toml", "json"}
-INERT_LANGS = {"text", "rust", "pysig"}
+CHECK_LANGS = {"toml", "json", "rust"}
+INERT_LANGS = {"text", "pysig"}
+RUST_SOURCES = [
+    *sorted(ROOT.glob("crates/*/examples/*.rs")),
+    *sorted(ROOT.glob("crates/*/src/lib.rs")),
+]
 BLOCK_TIMEOUT = 240  # s; a block that needs longer needs a `<!-- test: ... -->` small form
 
 # --------------------------------------------------------------------------- block parsing
@@ -97,7 +103,9 @@ def parse_blocks(path: Path) -> list[Block]:
         start = i
         body = []
         i += 1
-        while i < len(lines) and not re.match(rf"^ {{0,3}}{re.escape(fence[0])}{{{len(fence)},}}\s*$", lines[i]):
+        while i < len(lines) and not re.match(
+            rf"^ {{0,3}}{re.escape(fence[0])}{{{len(fence)},}}\s*$", lines[i]
+        ):
             body.append(lines[i][indent:] if lines[i][:indent].strip() == "" else lines[i])
             i += 1
         i += 1  # closing fence
@@ -149,6 +157,7 @@ def _env() -> dict[str, str]:
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     # Small budgets for the examples and scripts that read it (see examples/*.py).
     env["GAITBO_QUICK"] = "1"
+    env["GAITBO_ROOT"] = str(ROOT)  # for commands that need the checkout (cargo, examples)
     return env
 
 
@@ -198,7 +207,6 @@ def effective_code(block: Block) -> tuple[str, str] | None:
 
 def _check_toml(block: Block, code: str) -> None:
     import tomllib
-
     from gaitbo.lab import parse_space
 
     try:
@@ -221,6 +229,35 @@ def _check_json(block: Block, code: str) -> None:
                 json.loads(line)
             except json.JSONDecodeError as exc:
                 pytest.fail(f"{block.id}: line {n + 1} is not JSON: {exc}")
+
+
+def _rust_lines(text: str, doc_comment: bool) -> list[str]:
+    out = []
+    for line in text.splitlines():
+        line = line.strip()
+        if doc_comment:
+            if not line.startswith("//!"):
+                continue
+            line = line[3:].strip()
+            if line.startswith("# ") or line == "#":
+                continue  # hidden doctest lines
+        if line:
+            out.append(line)
+    return out
+
+
+def _check_rust_excerpt(block: Block, code: str) -> None:
+    want = _rust_lines(code, doc_comment=False)
+    assert want, f"{block.id}: empty rust block"
+    for src in RUST_SOURCES:
+        have = _rust_lines(src.read_text(encoding="utf-8"), doc_comment=src.name == "lib.rs")
+        for i in range(len(have) - len(want) + 1):
+            if have[i : i + len(want)] == want:
+                return
+    pytest.fail(
+        f"{block.id}: this Rust code is not an excerpt of any tested file "
+        f"({', '.join(str(p.relative_to(ROOT)) for p in RUST_SOURCES)}); copy it from there"
+    )
 
 
 def _run_doctest(block: Block, code: str, cwd: Path) -> None:
@@ -267,8 +304,10 @@ class _Workspace:
 
     def _run_one(self, block: Block) -> None:
         eff = effective_code(block)
-        if eff is None or block.lang in INERT_LANGS and not any(
-            k == "test" for k, _ in block.annotations
+        if (
+            eff is None
+            or block.lang in INERT_LANGS
+            and not any(k == "test" for k, _ in block.annotations)
         ):
             return
         lang, code = eff
@@ -285,6 +324,8 @@ class _Workspace:
             _check_toml(block, code)
         elif lang == "json":
             _check_json(block, code)
+        elif lang == "rust":
+            _check_rust_excerpt(block, code)
 
 
 @pytest.fixture(scope="module")
@@ -344,7 +385,10 @@ def class_members(cls: type) -> list[tuple[str, Any]]:
             val = val.__func__
         if inspect.isfunction(val) or isinstance(val, property):
             out.append((name, val))
-        elif callable(val) and type(val).__name__ in ("method_descriptor", "builtin_function_or_method"):
+        elif callable(val) and type(val).__name__ in (
+            "method_descriptor",
+            "builtin_function_or_method",
+        ):
             out.append((name, val))
         elif type(val).__name__ == "getset_descriptor":
             out.append((name, property(doc=val.__doc__)))
@@ -403,6 +447,7 @@ def render_doc(doc: str | None) -> str:
     if not doc:
         return "*(no docstring)*\n"
     doc = _ROLE.sub(r"`\1`", inspect.cleandoc(doc))
+    doc = re.sub(r"``([^`\n]+?)``", r"`\1`", doc)  # reST literals -> Markdown code spans
     lines = doc.splitlines()
     out: list[str] = []
     section = None
@@ -431,7 +476,14 @@ def render_doc(doc: str | None) -> str:
                 out.append(line)
             i += 1
             continue
-        if section in ("Parameters", "Returns", "Raises", "Attributes", "Yields", "Other Parameters"):
+        if section in (
+            "Parameters",
+            "Returns",
+            "Raises",
+            "Attributes",
+            "Yields",
+            "Other Parameters",
+        ):
             if line and not line.startswith(" "):
                 m = re.match(r"^([^:]+?)\s*:\s*(.*)$", line)
                 if m:
@@ -646,7 +698,9 @@ def _sections(text: str) -> dict[str, str]:
 
 
 def _reference_text() -> str:
-    assert REFERENCE.exists(), "docs/reference.md is missing: python tests/test_docs.py --write-reference"
+    assert REFERENCE.exists(), (
+        "docs/reference.md is missing: python tests/test_docs.py --write-reference"
+    )
     return REFERENCE.read_text(encoding="utf-8")
 
 
@@ -760,9 +814,9 @@ def test_version_matches_cargo_cli_and_changelog():
     assert p.stdout.strip() == f"gaitbo {version}"
     changelog = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
     assert "## [Unreleased]" in changelog
-    assert re.search(rf"^## \[{re.escape(version)}\] - \d{{4}}-\d{{2}}-\d{{2}}$", changelog, re.M), (
-        f"CHANGELOG.md has no section for version {version}"
-    )
+    assert re.search(
+        rf"^## \[{re.escape(version)}\] - \d{{4}}-\d{{2}}-\d{{2}}$", changelog, re.M
+    ), f"CHANGELOG.md has no section for version {version}"
 
 
 def test_readme_links_every_guide():
@@ -776,7 +830,9 @@ def test_readme_links_every_guide():
 def test_guides_link_only_existing_files():
     broken = []
     for path in DOC_FILES:
-        for link in re.findall(r"\]\(([^)#:\s]+)(?:#[^)]*)?\)", path.read_text(encoding="utf-8")):
+        text = re.sub(r"```.*?```", "", path.read_text(encoding="utf-8"), flags=re.S)
+        text = re.sub(r"``.*?``|`[^`\n]*`", "", text)  # inline code is not a link: `E[J](L*)`
+        for link in re.findall(r"\]\(([^)#:\s]+)(?:#[^)]*)?\)", text):
             if not (path.parent / link).exists():
                 broken.append(f"{path.relative_to(ROOT)} -> {link}")
     assert not broken, broken

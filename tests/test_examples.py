@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from gaitbo.journal import read_journal
 
 ROOT = Path(__file__).resolve().parents[1]
