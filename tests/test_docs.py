@@ -29,7 +29,11 @@
    * ``<!-- test-prelude: CODE -->``: run CODE first (python), e.g. to define the objective a
      snippet leaves to the reader;
    * ``<!-- test: skip: REASON -->``: not run, with the reason (e.g. the README's own
-     ``make test``, which is this suite).
+     ``make test``, which is this suite);
+   * ``<!-- test-output -->`` before a ``text`` block: it is the output of the block run just
+     before it, and must match that output line by line, with every number a wildcard (so an
+     example's random values may differ), runs of spaces equal, and a line ``...`` (or a
+     trailing ``...``) standing for any lines (or the rest of a line).
 
 2. ``docs/reference.md`` documents every public Python name (``gaitbo.__all__`` and the
    ``__all__`` of every public submodule), every parameter of every public callable and the
@@ -72,7 +76,7 @@ BLOCK_TIMEOUT = 240  # s; a block that needs longer needs a `<!-- test: ... -->`
 # --------------------------------------------------------------------------- block parsing
 
 _FENCE = re.compile(r"^(?P<indent> {0,3})(?P<fence>`{3,}|~{3,})(?P<info>[^`]*)$")
-_ANNOT = re.compile(r"<!--\s*(test(?:-sub|-prelude)?)\s*:(.*?)-->", re.S)
+_ANNOT = re.compile(r"<!--\s*(test(?:-sub|-prelude|-output)?)\s*(?::(.*?))?-->", re.S)
 
 
 @dataclasses.dataclass
@@ -117,7 +121,7 @@ def parse_blocks(path: Path) -> list[Block]:
             while k >= 0 and "<!--" not in lines[k]:
                 k -= 1
             text = "\n".join(lines[k : j + 1])
-            annotations = [(a, t.strip()) for a, t in _ANNOT.findall(text)] + annotations
+            annotations = [(a, (t or "").strip()) for a, t in _ANNOT.findall(text)] + annotations
             j = k - 1
         blocks.append(Block(path, start + 1, lang, "\n".join(body) + "\n", annotations))
     return blocks
@@ -187,6 +191,8 @@ def effective_code(block: Block) -> tuple[str, str] | None:
     code, lang = block.code, block.lang
     prelude = []
     for kind, text in block.annotations:
+        if kind == "test-output":
+            continue
         if kind == "test":
             if text.startswith("skip"):
                 return None
@@ -229,6 +235,50 @@ def _check_json(block: Block, code: str) -> None:
                 json.loads(line)
             except json.JSONDecodeError as exc:
                 pytest.fail(f"{block.id}: line {n + 1} is not JSON: {exc}")
+
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _line_pattern(line: str) -> re.Pattern[str]:
+    """A documented output line as a regex: numbers are wildcards, spaces are runs of spaces,
+    a trailing ``...`` matches the rest of the line."""
+    rest = line.rstrip().endswith("...")
+    text = line.rstrip()[:-3] if rest else line.rstrip()
+    out, pos = [], 0
+    for m in _NUMBER.finditer(text):
+        out.append(re.escape(text[pos : m.start()]))
+        out.append(_NUMBER.pattern)
+        pos = m.end()
+    out.append(re.escape(text[pos:]))
+    pattern = re.sub(r"(\\ )+", r" +", "".join(out))
+    return re.compile(pattern.strip() + (".*" if rest else "") + r"\s*$")
+
+
+def _check_output(block: Block, actual: str) -> None:
+    want = [ln for ln in block.code.splitlines() if ln.strip()]
+    have = [ln.strip() for ln in actual.splitlines() if ln.strip()]
+    i = 0
+    skipping = False
+    for w in want:
+        if w.strip() == "...":
+            skipping = True
+            continue
+        pat = _line_pattern(w.strip())
+        while i < len(have) and not pat.match(have[i]):
+            if not skipping:
+                pytest.fail(
+                    f"{block.id}: documented output line {w.strip()!r} does not match the "
+                    f"actual line {have[i]!r}\n--- actual output:\n{actual}"
+                )
+            i += 1
+        if i == len(have):
+            pytest.fail(
+                f"{block.id}: documented output line {w.strip()!r} is not in the actual "
+                f"output\n--- actual output:\n{actual}"
+            )
+        i += 1
+        skipping = False
 
 
 def _rust_lines(text: str, doc_comment: bool) -> list[str]:
@@ -278,6 +328,7 @@ class _Workspace:
         self.base = base
         self.done: dict[str, int] = {}  # file -> index of the next block to run
         self.failed: dict[str, str] = {}
+        self.stdout: dict[str, str] = {}  # file -> output of its last block that ran
 
     def folder(self, path: Path) -> Path:
         d = self.base / path.stem
@@ -303,6 +354,9 @@ class _Workspace:
                 raise
 
     def _run_one(self, block: Block) -> None:
+        if any(k == "test-output" for k, _ in block.annotations):
+            _check_output(block, self.stdout.get(str(block.path), ""))
+            return
         eff = effective_code(block)
         if (
             eff is None
@@ -315,9 +369,10 @@ class _Workspace:
         if lang == "python":
             script = cwd / f"_block_{block.line}.py"
             script.write_text(code, encoding="utf-8")
-            _run([sys.executable, script.name], cwd, block)
+            self.stdout[str(block.path)] = _run([sys.executable, script.name], cwd, block)
         elif lang in ("sh", "bash"):
-            _run(["bash", "-euo", "pipefail"], cwd, block, stdin=code)
+            out = _run(["bash", "-euo", "pipefail"], cwd, block, stdin=code)
+            self.stdout[str(block.path)] = out
         elif lang == "pycon":
             _run_doctest(block, code, cwd)
         elif lang == "toml":
@@ -504,6 +559,42 @@ def render_doc(doc: str | None) -> str:
     return "\n".join(out).strip() + "\n"
 
 
+#: Descriptions of public members that have no docstring in the code (written here from the
+#: code; a docstring added to the member replaces the entry).
+SUPPLEMENT = {
+    "gaitbo.problems.StochasticLQR.A": "State matrix `A`, `(n, n)` (read-only copy).",
+    "gaitbo.problems.StochasticLQR.B": "Control matrix `B`, `(n, m)`.",
+    "gaitbo.problems.StochasticLQR.Q": "State cost `Q`, `(n, n)`.",
+    "gaitbo.problems.StochasticLQR.R": "Control cost `R`, `(m, m)`.",
+    "gaitbo.problems.StochasticLQR.W": "Process-noise covariance `W`, `(n, n)`.",
+    "gaitbo.journal.Contents.finished": "The finished trials (`ok` or `failed`), in id order.",
+    "gaitbo.journal.Contents.pending": "Trials asked but never told, in id order.",
+    "gaitbo.journal.Contents.next_id": "The id the next new trial gets (1 + the largest id).",
+    "gaitbo.journal.Trial.finished": "True if the trial has a result (`ok` or `failed`).",
+    "gaitbo.lab.Space.names": "Parameter names in file order (list of str).",
+    "gaitbo.lab.Space.bounds": "`[[low, high], ...]` per parameter, in file order.",
+    "gaitbo.lab.Objective.label": "`name [unit]` (or `name` without a unit), for tables.",
+    "gaitbo.journal.Journal.read": "Read the file back: `read_journal(self.path)`.",
+    "gaitbo.journal.Journal.ask": (
+        "Append an `ask` record: trial `tid` handed out at `x` (list of d numbers, user "
+        "units) from `source` (`init`, `bo`, `user`), with the optimizer `state` if given."
+    ),
+    "gaitbo.journal.Journal.tell": (
+        "Append a `tell` record: the result `y` of trial `tid` at `x` (`None` when "
+        "`status='failed'`, with its `reason`), other measured criteria `info`, the "
+        "evaluation's `duration` (s) and `source`. Written with one write and fsync."
+    ),
+    "gaitbo.cli.build_parser": (
+        "The `argparse` parser of the `gaitbo` command with every subcommand (see "
+        "[Command line](#command-line))."
+    ),
+    "gaitbo.cli.main": (
+        "Run the `gaitbo` command with `argv` (default `sys.argv[1:]`); returns the exit "
+        "status (0, 2 on bad input, 130 after Ctrl-C)."
+    ),
+}
+
+
 def _value_text(val: Any) -> str:
     text = repr(val)
     if len(text) > 300:
@@ -544,8 +635,36 @@ Contents: [Python API](#python-api) ([`gaitbo`](#gaitbo), then one section per s
 """
 
 
+def documented_objects() -> dict[str, str]:
+    """Qualified name -> the name it is documented under: itself, or the first name of the
+    same class or function (``gaitbo.problems.StochasticLQR`` -> ``gaitbo.StochasticLQR``)."""
+    first: dict[int, str] = {}
+    out = {}
+    for mod in reference_modules():
+        for name in public_names(mod):
+            obj = getattr(mod, name)
+            qual = f"{mod.__name__}.{name}"
+            if inspect.isclass(obj) or inspect.isfunction(obj):
+                out[qual] = first.setdefault(id(obj), qual)
+            else:
+                out[qual] = qual
+    return out
+
+
+def _member_doc(qual: str, doc: str | None) -> str:
+    if not doc and qual in SUPPLEMENT:
+        return SUPPLEMENT[qual] + "\n"
+    if not doc:
+        for alias, canonical in documented_objects().items():
+            cls, _, member = qual.rpartition(".")
+            if canonical == cls and f"{alias}.{member}" in SUPPLEMENT:
+                return SUPPLEMENT[f"{alias}.{member}"] + "\n"
+    return render_doc(doc)
+
+
 def generate_reference() -> str:
     out = [REFERENCE_INTRO]
+    canonical = documented_objects()
     for mod in reference_modules():
         out.append(f"## `{mod.__name__}`\n")
         out.append(render_doc(mod.__doc__))
@@ -553,6 +672,13 @@ def generate_reference() -> str:
             obj = getattr(mod, name)
             qual = f"{mod.__name__}.{name}"
             if inspect.ismodule(obj):
+                continue
+            if canonical[qual] != qual:
+                kind = "class" if inspect.isclass(obj) else "function"
+                out.append(f"### `{qual}` ({kind})\n")
+                out.append(
+                    f"The same {kind} as [`{canonical[qual]}`](#{_anchor(canonical[qual])}).\n"
+                )
                 continue
             kind = (
                 "class"
@@ -575,21 +701,35 @@ def generate_reference() -> str:
             sig = signature_text(name, obj)
             if sig:
                 out.append(f"```pysig\n{sig}\n```\n")
-            out.append(render_doc(obj.__doc__))
+            out.append(_member_doc(qual, obj.__doc__))
             if inspect.isclass(obj):
                 for mname, member in class_members(obj):
                     mqual = f"{qual}.{mname}"
                     if isinstance(member, property):
                         out.append(f"#### `{mqual}` (property)\n")
-                        out.append(render_doc(member.__doc__))
+                        out.append(_member_doc(mqual, member.__doc__))
                         continue
                     out.append(f"#### `{mqual}`\n")
                     msig = signature_text(mname, member)
                     if msig:
                         out.append(f"```pysig\n{msig}\n```\n")
-                    out.append(render_doc(member.__doc__))
+                    out.append(_member_doc(mqual, member.__doc__))
     out.append(generate_cli_reference())
     return "\n".join(out).rstrip() + "\n"
+
+
+def _anchor(qual: str) -> str:
+    """GitHub's anchor of a heading "### `qual` (kind)"."""
+    kind = "class" if inspect.isclass(_resolve(qual)) else "function"
+    text = f"{qual} ({kind})".lower()
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def _resolve(qual: str) -> Any:
+    import importlib
+
+    modname, _, name = qual.rpartition(".")
+    return getattr(importlib.import_module(modname), name)
 
 
 # --------------------------------------------------------------------------- the CLI
@@ -697,6 +837,16 @@ def _sections(text: str) -> dict[str, str]:
     return out
 
 
+def _python_sections() -> dict[str, str]:
+    return _sections(_reference_text().split("\n# Command line\n", 1)[0])
+
+
+def _cli_sections() -> dict[str, str]:
+    parts = _reference_text().split("\n# Command line\n", 1)
+    assert len(parts) == 2, "docs/reference.md has no '# Command line' part"
+    return _sections(parts[1])
+
+
 def _reference_text() -> str:
     assert REFERENCE.exists(), (
         "docs/reference.md is missing: python tests/test_docs.py --write-reference"
@@ -707,8 +857,19 @@ def _reference_text() -> str:
 _REGEN = "(update docs/reference.md: python tests/test_docs.py --write-reference)"
 
 
+def test_every_member_has_a_description():
+    """A public name without a docstring needs an entry in SUPPLEMENT (or a docstring)."""
+    bare = []
+    for name, sec in _python_sections().items():
+        body = re.split(r"\n#{1,6} ", sec.split("\n", 1)[-1], maxsplit=1)[0]
+        if "*(no docstring)*" in body:
+            bare.append(name)
+    assert not bare, f"no description in docs/reference.md (add a docstring): {', '.join(bare)}"
+
+
 def test_reference_has_every_public_name():
-    sections = _sections(_reference_text())
+    sections = _python_sections()
+    canonical = documented_objects()
     missing = []
     for mod in reference_modules():
         if mod.__name__ not in sections:
@@ -721,6 +882,10 @@ def test_reference_has_every_public_name():
                 missing.append(qual)
                 continue
             obj = getattr(mod, name)
+            if canonical[qual] != qual:
+                if canonical[qual] not in sections[qual]:
+                    missing.append(f"{qual} (a pointer to {canonical[qual]})")
+                continue
             if inspect.isclass(obj):
                 for mname, _ in class_members(obj):
                     if f"{qual}.{mname}" not in sections:
@@ -729,7 +894,8 @@ def test_reference_has_every_public_name():
 
 
 def test_reference_has_every_parameter_and_signature():
-    sections = _sections(_reference_text())
+    sections = _python_sections()
+    canonical = documented_objects()
     missing, stale = [], []
 
     def check(qual: str, name: str, obj: Any) -> None:
@@ -750,6 +916,8 @@ def test_reference_has_every_parameter_and_signature():
             qual = f"{mod.__name__}.{name}"
             if inspect.ismodule(obj) or not callable(obj) or type(obj).__name__ == "TestFunction":
                 continue
+            if canonical[qual] != qual:
+                continue  # documented under its first name
             check(qual, name, obj)
             if inspect.isclass(obj):
                 for mname, member in class_members(obj):
@@ -760,7 +928,7 @@ def test_reference_has_every_parameter_and_signature():
 
 
 def test_reference_has_every_cli_command_and_flag():
-    sections = _sections(_reference_text())
+    sections = _cli_sections()
     missing = []
     parsers = cli_parsers()
     top = parsers[0][1]
