@@ -45,17 +45,15 @@ def main(argv: list[str] | None = None) -> int:
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
-    with (
-        LocalCluster(
-            n_workers=q,
-            threads_per_worker=1,
-            processes=args.processes,
-            # Threads in this process by default: no ports; worker processes listen on loopback.
-            **({"host": "127.0.0.1"} if args.processes else {}),
-            dashboard_address=None,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    cluster = LocalCluster(
+        n_workers=q,
+        threads_per_worker=1,
+        processes=args.processes,
+        # Threads in this process by default: no ports; worker processes listen on loopback.
+        **({"host": "127.0.0.1"} if args.processes else {}),
+        dashboard_address=None,
+    )
+    with cluster, Client(cluster) as client:
         res = gaitbo.minimize(
             objective,
             testfns.hartmann3.bounds,

@@ -212,7 +212,7 @@ def effective_code(block: Block) -> tuple[str, str] | None:
 
 
 def _check_toml(block: Block, code: str) -> None:
-    import tomllib
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
     from gaitbo.lab import parse_space
 
     try:
@@ -315,8 +315,12 @@ def _run_doctest(block: Block, code: str, cwd: Path) -> None:
     test = parser.get_doctest(code, {}, block.id, str(block.path), block.line)
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     out = io.StringIO()
-    with contextlib.chdir(cwd):
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
         runner.run(test, out=out.write)
+    finally:
+        os.chdir(old)
     res = runner.summarize(verbose=False)
     assert res.failed == 0, f"{block.id}: doctest failed\n{out.getvalue()}"
 
@@ -959,15 +963,15 @@ def test_cli_walk_sees_every_command():
 
 
 def _declared_version() -> str:
-    import tomllib
-
-    cargo = tomllib.loads((ROOT / "crates" / "gaitbo-py" / "Cargo.toml").read_text())
-    version = cargo["package"]["version"]
-    if isinstance(version, dict):  # version.workspace = true
-        version = tomllib.loads((ROOT / "Cargo.toml").read_text())["workspace"]["package"][
-            "version"
-        ]
-    return version
+    """The version in Cargo.toml: the bindings crate's, or the workspace's it inherits."""
+    crate = (ROOT / "crates" / "gaitbo-py" / "Cargo.toml").read_text(encoding="utf-8")
+    m = re.search(r'^version\s*=\s*"([^"]+)"', crate, re.M)
+    if m:
+        return m[1]
+    assert re.search(r"^version\.workspace\s*=\s*true", crate, re.M), "gaitbo-py has no version"
+    root = (ROOT / "Cargo.toml").read_text(encoding="utf-8")
+    section = root.split("[workspace.package]", 1)[1].split("\n[", 1)[0]
+    return re.search(r'^version\s*=\s*"([^"]+)"', section, re.M)[1]
 
 
 def test_version_matches_cargo_cli_and_changelog():
