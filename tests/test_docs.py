@@ -151,6 +151,26 @@ def test_block_has_a_known_language_or_annotation(block: Block):
             assert "=>" in text, f"{block.id}: test-sub needs `OLD => NEW`"
 
 
+#: Commands that take minutes at their default size: a block that runs one needs a
+#: ``<!-- test: ... -->`` small form (or ``--quick`` in the block itself).
+HEAVY = re.compile(
+    r"^\s*(?:\$ )?(?:gaitbo (?:fox|lqr|rmp)(?![\w-])|benchmarks/\S+\.sh|python benchmarks/)"
+)
+
+
+def test_heavy_commands_have_a_small_form():
+    unguarded = []
+    for b in ALL_BLOCKS:
+        if b.lang not in ("sh", "bash", "console") or any(k == "test" for k, _ in b.annotations):
+            continue
+        for n, line in enumerate(b.code.splitlines()):
+            if HEAVY.match(line) and "--quick" not in line and "--help" not in line:
+                unguarded.append(f"{b.id} (+{n + 1}): {line.strip()}")
+    assert not unguarded, (
+        "heavy commands without a `<!-- test: SMALL FORM -->` annotation: " + "; ".join(unguarded)
+    )
+
+
 # --------------------------------------------------------------------------- block running
 
 
