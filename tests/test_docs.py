@@ -433,7 +433,12 @@ def reference_modules() -> list[Any]:
         obj = getattr(gaitbo, name)
         if inspect.ismodule(obj):
             mods.append(obj)
-    for extra in ("gaitbo.experiments.fox", "gaitbo.experiments.lqr", "gaitbo.cli"):
+    for extra in (
+        "gaitbo.experiments.fox",
+        "gaitbo.experiments.lqr",
+        "gaitbo.experiments.rmp",
+        "gaitbo.cli",
+    ):
         mods.append(importlib.import_module(extra))
     return mods
 
