@@ -284,11 +284,22 @@ RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
 }
 
 
-def one_run(lib: str, problem: str, seed: int, n_iter: int | None) -> dict[str, Any]:
-    """Run one (library, problem, seed); returns the record written to runs.jsonl."""
+def one_run(
+    lib: str, problem: str, seed: int, n_iter: int | None, path: str | None = None
+) -> dict[str, Any] | None:
+    """Run one (library, problem, seed); returns the record written to runs.jsonl.
+
+    ``None`` if ``path`` already holds that run (another benchmark process sharing the file
+    finished it while this one was queued).
+    """
     warnings.simplefilter("ignore")  # peers warn about convergence at every fit
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     p = make_problem(problem, n_iter)
+    if path is not None and any(
+        (r["library"], r["problem"], r["seed"], r["n_iter"]) == (lib, problem, seed, p.n_iter)
+        for r in load_runs(path)
+    ):
+        return None
     a = time.perf_counter()
     t = RUNNERS[lib](p, seed)
     wall = time.perf_counter() - a
@@ -534,7 +545,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.time()
     with ProcessPoolExecutor(max(1, args.jobs)) as ex:
         futs = {
-            ex.submit(one_run, lib, prob, s, args.iters): (lib, prob, s) for lib, prob, s in todo
+            ex.submit(one_run, lib, prob, s, args.iters, path): (lib, prob, s)
+            for lib, prob, s in todo
         }
         for i, fut in enumerate(as_completed(futs), 1):
             lib, prob, s = futs[fut]
@@ -542,6 +554,9 @@ def main(argv: list[str] | None = None) -> int:
                 rec = fut.result()
             except Exception:  # one broken run must not lose the others
                 print(f"FAILED {lib} {prob} seed {s}:\n{traceback.format_exc()}", flush=True)
+                continue
+            if rec is None:
+                print(f"[{i}/{len(todo)}] {lib} {prob} seed {s}: done by another process")
                 continue
             append_run(path, rec)
             print(
