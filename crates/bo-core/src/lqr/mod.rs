@@ -378,7 +378,7 @@ impl StochasticLqr {
 
     /// One noisy rollout: `f(θ) = log(J / N)` (eq. 10), deterministic for a given `seed`.
     ///
-    /// Draw order (part of the reproducibility contract): [`NormalStream::new(seed)`]
+    /// Draw order (part of the reproducibility contract): [`NormalStream::new`]`(seed)`
     /// gives `x_0` (n normals), then `z_t` (n normals) for `w_t = F z_t`, `t = 0, …, N−1`, with
     /// `F Fᵀ = W` (`F = V diag(√λ)` from the eigendecomposition `W = V diag(λ) Vᵀ`).
     /// Finite for every finite gain (see the module docs on unstable gains).
