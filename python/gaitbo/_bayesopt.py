@@ -41,6 +41,9 @@ ON_ERROR = ("penalize", "skip", "raise")
 #: scale, so the GP learns "bad here" without one huge outlier wrecking its fit.
 PENALTY_MARGIN = 0.1
 
+#: Default ``refit_growth`` of :class:`BayesOpt` and :func:`minimize` (see there).
+DEFAULT_REFIT_GROWTH = 0.05
+
 
 def _check_bounds(bounds: Any) -> np.ndarray:
     try:
@@ -111,6 +114,16 @@ class BayesOpt:
     refit_every : int
         Re-estimate the MAP hyperparameters every ``refit_every`` observations (1 = always);
         in between, observations are added to the Cholesky factor incrementally.
+    refit_growth : float
+        Also wait until the data have grown by this fraction since the last fit: a refit is
+        due once ``n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))``. Default
+        ``0.05``: every observation up to n = 20, every 5th at n = 100, every 50th at
+        n = 1000 (measured in ``BENCHMARKS.md``: the same regret on the LQR at a fraction of
+        the cost). ``0`` refits by ``refit_every`` alone.
+    warm_refit_max_iter : int
+        Iteration limit of the L-BFGS-B runs of the refits that start from the previous
+        hyperparameters only (full refits with random restarts always converge). ``0`` (the
+        default) means no limit.
     prior_data : (X, y), optional
         Earlier evaluations (Algorithm 1, line 1) that seed the model; they count as data but
         not as evaluations of this run.
@@ -148,6 +161,8 @@ class BayesOpt:
         on_error: str = "penalize",
         kernel: str = "se_ard",
         refit_every: int = 1,
+        refit_growth: float = DEFAULT_REFIT_GROWTH,
+        warm_refit_max_iter: int = 0,
         prior_data: tuple[Any, Any] | None = None,
         delta: float = 0.1,
         kappa_scale: float | None = None,
@@ -182,6 +197,23 @@ class BayesOpt:
         if not isinstance(refit_every, (int, np.integer)) or refit_every < 1:
             raise ValueError(f"refit_every: need an integer >= 1, got {refit_every!r}")
         self.refit_every = int(refit_every)
+        if (
+            not isinstance(refit_growth, (int, float, np.integer, np.floating))
+            or isinstance(refit_growth, bool)
+            or not math.isfinite(refit_growth)
+            or refit_growth < 0
+        ):
+            raise ValueError(f"refit_growth: need a finite number >= 0, got {refit_growth!r}")
+        self.refit_growth = float(refit_growth)
+        if (
+            not isinstance(warm_refit_max_iter, (int, np.integer))
+            or isinstance(warm_refit_max_iter, bool)
+            or warm_refit_max_iter < 0
+        ):
+            raise ValueError(
+                f"warm_refit_max_iter: need an integer >= 0, got {warm_refit_max_iter!r}"
+            )
+        self.warm_refit_max_iter = int(warm_refit_max_iter)
         if not (isinstance(delta, (int, float)) and 0.0 < delta < 1.0):
             raise ValueError(f"delta: need 0 < delta < 1, got {delta!r}")
         self.delta = float(delta)
@@ -218,6 +250,8 @@ class BayesOpt:
             seed=self.seed,
             kernel=self.kernel,
             refit_every=self.refit_every,
+            refit_growth=self.refit_growth,
+            warm_refit_max_iter=self.warm_refit_max_iter,
             kappa_scale=self.kappa_scale,
             output_transform=self.output_transform,
             direct_evals_per_dim=self.direct_evals_per_dim,
@@ -268,6 +302,8 @@ class BayesOpt:
             "on_error": self.on_error,
             "kernel": self.kernel,
             "refit_every": self.refit_every,
+            "refit_growth": self.refit_growth,
+            "warm_refit_max_iter": self.warm_refit_max_iter,
             "kappa_scale": self.kappa_scale,
             "output_transform": self.output_transform,
             "direct_evals_per_dim": self.direct_evals_per_dim,
@@ -294,6 +330,10 @@ class BayesOpt:
         contents = read_journal(path)
         space = contents.header.get("space", {})
         config = dict(contents.header.get("config", {}))
+        # Journals written before these settings existed were run without them: resume the
+        # same schedule, not today's default.
+        config.setdefault("refit_growth", 0.0)
+        config.setdefault("warm_refit_max_iter", 0)
         config.update(overrides)
         return cls(space["bounds"], names=space.get("names"), journal=path, **config)
 
@@ -589,6 +629,8 @@ def minimize(
     init: str = "uniform",
     kernel: str = "se_ard",
     refit_every: int = 1,
+    refit_growth: float = DEFAULT_REFIT_GROWTH,
+    warm_refit_max_iter: int = 0,
     names: Sequence[str] | None = None,
     kappa_scale: float | None = None,
     output_transform: str = "log-tail",
@@ -645,6 +687,8 @@ def minimize(
             on_error=on_error,
             kernel=kernel,
             refit_every=refit_every,
+            refit_growth=refit_growth,
+            warm_refit_max_iter=warm_refit_max_iter,
             names=names,
             kappa_scale=kappa_scale,
             output_transform=output_transform,

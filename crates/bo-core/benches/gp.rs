@@ -1,7 +1,9 @@
 //! GP benchmarks at n = 50, 200, 1000 training points in d = 8: MAP fits (5 starts at
 //! n ≤ 200; one start at every n), one
 //! log-posterior + gradient evaluation (the fit's inner step), batch prediction of 1,000
-//! points, one allocation-free prediction with input gradients, and the O(n²) incremental add.
+//! points, the acquisition search's batched prediction (2,000 candidates in DIRECT-sized
+//! batches of 64 through one reused workspace) against 2,000 one-point predictions, one
+//! allocation-free prediction with input gradients, and the O(n²) incremental add.
 //!
 //! Run: `cargo bench -p bo-core --bench gp` (sample counts are small so that the whole run takes
 //! a few minutes; add `-- --quick` for a faster, rougher pass).
@@ -9,7 +11,9 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use bo_core::gp::{FitOptions, GaussianProcess, HyperPrior, Hyperparameters, MeanFunction};
+use bo_core::gp::{
+    BatchWorkspace, FitOptions, GaussianProcess, HyperPrior, Hyperparameters, MeanFunction,
+};
 use bo_core::kernel::KernelKind;
 use bo_core::rng::Rng;
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -97,7 +101,32 @@ fn bench_gp(c: &mut Criterion) {
             })
         });
 
+        let cand: Vec<f64> = (0..2000 * D).map(|_| rng.uniform()).collect();
+        let mut bws = BatchWorkspace::default();
+        let (mut bmu, mut bvar) = (vec![0.0; 64], vec![0.0; 64]);
+        g.bench_with_input(
+            BenchmarkId::new("predict_batch_2000_by_64", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    for (k, chunk) in black_box(&cand).chunks(64 * D).enumerate() {
+                        let m = chunk.len() / D;
+                        gp.predict_batch(chunk, &mut bws, &mut bmu[..m], &mut bvar[..m]);
+                        black_box(bvar[k % m]);
+                    }
+                })
+            },
+        );
         let mut ws = gp.workspace();
+        g.bench_with_input(BenchmarkId::new("predict_one_x2000", n), &n, |b, _| {
+            b.iter(|| {
+                let mut s = 0.0;
+                for p in black_box(&cand).chunks_exact(D) {
+                    s += gp.predict_one(p, &mut ws).1;
+                }
+                black_box(s)
+            })
+        });
         let (mut dmu, mut dvar) = (vec![0.0; D], vec![0.0; D]);
         g.bench_with_input(BenchmarkId::new("predict_with_grad_1pt", n), &n, |b, _| {
             b.iter(|| {

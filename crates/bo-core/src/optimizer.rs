@@ -19,11 +19,20 @@ use crate::acquisition::{AcqContext, Acquisition};
 use crate::design::Design;
 use crate::direct::{self, DirectOptions, SelectionRule};
 use crate::error::{Error, Result};
-use crate::gp::{FitOptions, GaussianProcess, HyperPrior, Hyperparameters, MeanFunction};
+use crate::gp::{
+    BatchWorkspace, FitOptions, GaussianProcess, HyperPrior, Hyperparameters, MeanFunction,
+};
 use crate::kernel::KernelKind;
 use crate::lbfgs::{self, LbfgsOptions};
 use crate::rng::Rng;
 use crate::transform::{FittedTransform, OutputTransform};
+use rayon::prelude::*;
+
+/// Default [`OptimizerConfig::refit_growth`]: refit once the data have grown by 5% since the
+/// last fit (and at least `refit_every` observations). Measured on the 8-D stochastic LQR
+/// (BENCHMARKS.md, "Refit schedule"): the same regret as refitting at every step, at a third
+/// of the median cost per iteration over a 200-evaluation run.
+pub const DEFAULT_REFIT_GROWTH: f64 = 0.05;
 
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
@@ -76,6 +85,18 @@ pub struct OptimizerConfig {
     pub full_refit_every: usize,
     /// Re-estimate the hyperparameters every `refit_every` observations (default 1).
     pub refit_every: usize,
+    /// Also wait until the data have grown by this fraction since the last fit: a refit is due
+    /// once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))` (finite, >= 0;
+    /// default [`DEFAULT_REFIT_GROWTH`] = 0.05; 0 lets `refit_every` alone decide). With 0.05 the hyperparameters are
+    /// re-estimated every observation up to n = 20, every 5 at n = 100 and every 50 at
+    /// n = 1000: one more point barely moves the MAP estimate of a large data set, while an
+    /// O(n³) refit at every step would dominate the cost of an `ask`.
+    pub refit_growth: f64,
+    /// L-BFGS-B iteration limit of the MAP refits that start only from the previous optimum
+    /// (default 0 = no limit beyond the optimizer's own). A warm start is already close to the
+    /// optimum after one new observation, so a few quasi-Newton steps recover nearly all of
+    /// the log posterior; full refits (with restarts) always run to convergence.
+    pub warm_refit_max_iter: usize,
     /// Output transform (default [`OutputTransform::LogTail`]).
     pub output_transform: OutputTransform,
     /// Acquisition-optimizer budgets.
@@ -97,6 +118,8 @@ impl OptimizerConfig {
             restarts: 4,
             full_refit_every: 5,
             refit_every: 1,
+            refit_growth: DEFAULT_REFIT_GROWTH,
+            warm_refit_max_iter: 0,
             output_transform: OutputTransform::default(),
             inner: InnerOptions::default(),
         }
@@ -125,6 +148,12 @@ impl OptimizerConfig {
         }
         if self.refit_every == 0 {
             return Err(Error::invalid("refit_every", "must be >= 1, got 0"));
+        }
+        if !(self.refit_growth.is_finite() && self.refit_growth >= 0.0) {
+            return Err(Error::invalid(
+                "refit_growth",
+                format!("must be finite and >= 0, got {}", self.refit_growth),
+            ));
         }
         if self.full_refit_every == 0 {
             return Err(Error::invalid("full_refit_every", "must be >= 1, got 0"));
@@ -236,6 +265,10 @@ pub struct Optimizer {
 
 /// Two-sided 95% standard normal quantile.
 const Z95: f64 = 1.959_963_984_540_054;
+
+/// From this many training points on, the L-BFGS-B starts of the acquisition search run in
+/// parallel (below, one start takes well under a millisecond and the pool overhead dominates).
+const PAR_LBFGS_MIN_N: usize = 100;
 
 const STREAM_DESIGN: u64 = 0x1000_0000;
 const STREAM_FIT: u64 = 0x2000_0000;
@@ -445,6 +478,19 @@ impl Optimizer {
         Hyperparameters::isotropic(self.d, 0.5, 1.0, 1e-2)
     }
 
+    /// How many observations past the last fit make a refit due (see
+    /// [`OptimizerConfig::refit_growth`]).
+    fn refit_gap(&self) -> usize {
+        let grown = (self.cfg.refit_growth * self.n_fit as f64).ceil();
+        // `grown` is finite and >= 0 (validated); saturate for absurd growth factors.
+        let grown = if grown >= usize::MAX as f64 {
+            usize::MAX
+        } else {
+            grown as usize
+        };
+        self.cfg.refit_every.max(grown)
+    }
+
     /// Bring the GP up to date with all observations: a MAP refit when due, otherwise
     /// incremental rank-one extensions with the current hyperparameters.
     fn update_model(&mut self) -> Result<()> {
@@ -452,7 +498,7 @@ impl Optimizer {
         if n == 0 || (self.gp.is_some() && self.n_in_gp == n) {
             return Ok(());
         }
-        let due = self.gp.is_none() || n - self.n_fit >= self.cfg.refit_every;
+        let due = self.gp.is_none() || n - self.n_fit >= self.refit_gap();
         if due {
             self.transform = FittedTransform::fit(self.cfg.output_transform, &self.y)?;
             let w = self.transformed(0, n);
@@ -463,9 +509,14 @@ impl Optimizer {
             let full =
                 self.warm.is_none() || self.n_refits.is_multiple_of(self.cfg.full_refit_every);
             let restarts = if full { 1 + self.cfg.restarts } else { 1 };
+            let mut lbfgs = LbfgsOptions::default();
+            if !full && self.cfg.warm_refit_max_iter > 0 {
+                lbfgs.max_iter = self.cfg.warm_refit_max_iter;
+            }
             let opts = FitOptions {
                 prior: self.cfg.prior,
                 restarts,
+                lbfgs,
                 seed: Rng::from_stream(self.cfg.seed, STREAM_FIT + n as u64).next_u64(),
                 ..FitOptions::default()
             };
@@ -568,10 +619,13 @@ impl Optimizer {
             &believer
         };
         let t = self.n_obs() + pending.len() / self.d;
-        let best = self.best_posterior_mean(gp);
+        let (ib, best) = self.best_posterior_mean(gp);
         let ctx = AcqContext::new(t.max(1), self.d, best)?;
+        let best_obs = best
+            .is_finite()
+            .then(|| &self.xu[ib * self.d..(ib + 1) * self.d]);
         let (u, acq) =
-            optimize_acquisition(gp, &self.cfg.acquisition, &ctx, &self.cfg.inner, &self.xu)?;
+            optimize_acquisition(gp, &self.cfg.acquisition, &ctx, &self.cfg.inner, best_obs)?;
         let kappa = self.cfg.acquisition.kappa(&ctx);
         let mut ws = gp.workspace();
         let (mu, var) = gp.predict_one(&u, &mut ws);
@@ -597,12 +651,16 @@ impl Optimizer {
         (mean, std, (lo, hi))
     }
 
-    fn best_posterior_mean(&self, gp: &GaussianProcess) -> f64 {
+    /// The observed point of lowest posterior mean: `(index, mean)` (model units). O(n² d):
+    /// the mean needs no triangular solve.
+    fn best_posterior_mean(&self, gp: &GaussianProcess) -> (usize, f64) {
         let mut ws = gp.workspace();
-        let mut best = f64::INFINITY;
-        for p in self.xu.chunks_exact(self.d) {
-            let (mu, _) = gp.predict_one(p, &mut ws);
-            best = best.min(mu);
+        let mut best = (0, f64::INFINITY);
+        for (i, p) in self.xu.chunks_exact(self.d).enumerate() {
+            let mu = gp.predict_mean(p, &mut ws);
+            if mu < best.1 {
+                best = (i, mu);
+            }
         }
         best
     }
@@ -614,15 +672,9 @@ impl Optimizer {
         }
         self.update_model()?;
         let gp = self.gp.as_ref().expect("model updated");
+        let (i, _) = self.best_posterior_mean(gp);
         let mut ws = gp.workspace();
-        let mut best = (f64::INFINITY, 0usize, 0.0);
-        for (i, p) in self.xu.chunks_exact(self.d).enumerate() {
-            let (mu, var) = gp.predict_one(p, &mut ws);
-            if mu < best.0 {
-                best = (mu, i, var);
-            }
-        }
-        let (mu, i, var) = best;
+        let (mu, var) = gp.predict_one(&self.xu[i * self.d..(i + 1) * self.d], &mut ws);
         let (mean, std) = self.transform.inverse_normal(mu, var.max(0.0).sqrt());
         Ok(Recommendation {
             x: self.to_user(&self.xu[i * self.d..(i + 1) * self.d]),
@@ -686,17 +738,23 @@ impl Optimizer {
 }
 
 /// Minimize the acquisition over the unit cube: DIRECT for the global picture, then L-BFGS-B
-/// from the best DIRECT points and from the best observed point. Returns `(u, value)`.
+/// from the best DIRECT points and from `best_obs` (the observed point of lowest posterior
+/// mean: the acquisition is often lowest near it). Returns `(u, value)`.
+///
+/// DIRECT hands each iteration's new points over at once and they are evaluated by
+/// [`GaussianProcess::predict_batch`] (one blocked triangular solve for all of them, buffers
+/// reused across iterations). The L-BFGS-B starts are independent and run on the rayon pool,
+/// each with its own workspace; the winner is chosen in start order (ties to the earlier start,
+/// DIRECT's answer first), so the result does not depend on the number of threads.
 fn optimize_acquisition(
     gp: &GaussianProcess,
     acq: &Acquisition,
     ctx: &AcqContext,
     inner: &InnerOptions,
-    observed: &[f64],
+    best_obs: Option<&[f64]>,
 ) -> Result<(Vec<f64>, f64)> {
     let d = gp.dim();
     let unit = vec![(0.0, 1.0); d];
-    let mut ws = gp.workspace();
     let dopts = DirectOptions {
         max_evals: Some(inner.direct_evals_per_dim * d),
         keep_best: inner.lbfgs_starts.max(1),
@@ -705,36 +763,35 @@ fn optimize_acquisition(
         rule: SelectionRule::ConvexHull,
         ..DirectOptions::default()
     };
-    let dres = direct::minimize(
-        |u| {
-            let (mu, var) = gp.predict_one(u, &mut ws);
-            Ok(acq.value(ctx, mu, var))
+    let mut bws = BatchWorkspace::default();
+    let (mut mu, mut var) = (Vec::new(), Vec::new());
+    let dres = direct::minimize_batch(
+        |xs, out| {
+            let m = out.len();
+            mu.resize(m, 0.0);
+            var.resize(m, 0.0);
+            gp.predict_batch(xs, &mut bws, &mut mu, &mut var);
+            for ((o, &a), &b) in out.iter_mut().zip(&mu).zip(&var) {
+                *o = acq.value(ctx, a, b);
+            }
+            Ok(())
         },
         &unit,
         &dopts,
     )?;
     let mut starts: Vec<Vec<f64>> = dres.best.iter().map(|(x, _)| x.clone()).collect();
-    // The observed point of lowest posterior mean: the acquisition is often lowest near it.
-    let mut best_obs = (f64::INFINITY, None);
-    for p in observed.chunks_exact(d) {
-        let (mu, _) = gp.predict_one(p, &mut ws);
-        if mu < best_obs.0 {
-            best_obs = (mu, Some(p));
-        }
-    }
-    if let (_, Some(p)) = best_obs {
+    if let Some(p) = best_obs {
         starts.push(p.to_vec());
     }
-    let mut best_u = dres.x.clone();
-    let mut best_v = dres.f;
     let lopts = LbfgsOptions {
         max_iter: inner.lbfgs_max_iter,
         gtol: 1e-9,
         ..LbfgsOptions::default()
     };
-    let mut dmu = vec![0.0; d];
-    let mut dvar = vec![0.0; d];
-    for s in &starts {
+    let refine = |s: &Vec<f64>| -> Option<(Vec<f64>, f64)> {
+        let mut ws = gp.workspace();
+        let mut dmu = vec![0.0; d];
+        let mut dvar = vec![0.0; d];
         let r = lbfgs::minimize(
             |u, g| {
                 let (mu, var) = gp.predict_with_grad(u, &mut ws, &mut dmu, &mut dvar);
@@ -745,16 +802,106 @@ fn optimize_acquisition(
             &lopts,
         );
         // A failed local refinement keeps the DIRECT answer; it is never fatal.
-        if let Ok(r) = r
-            && r.f.is_finite()
-            && r.f < best_v
-        {
-            best_v = r.f;
-            best_u = r.x;
+        r.ok().filter(|r| r.f.is_finite()).map(|r| (r.x, r.f))
+    };
+    let refined: Vec<Option<(Vec<f64>, f64)>> = if gp.n() >= PAR_LBFGS_MIN_N && starts.len() > 1 {
+        starts.par_iter().map(refine).collect()
+    } else {
+        starts.iter().map(refine).collect()
+    };
+    let mut best_u = dres.x.clone();
+    let mut best_v = dres.f;
+    for (x, f) in refined.into_iter().flatten() {
+        if f < best_v {
+            best_v = f;
+            best_u = x;
         }
     }
     for v in best_u.iter_mut() {
         *v = v.clamp(0.0, 1.0);
     }
     Ok((best_u, best_v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn branin_like(x: &[f64]) -> f64 {
+        (x[1] - 1.3 * x[0] * x[0] + 1.5 * x[0] - 0.6).powi(2) + 0.3 * (3.0 * x[0]).cos()
+    }
+
+    fn config(growth: f64) -> OptimizerConfig {
+        let mut cfg = OptimizerConfig::new(vec![(-1.0, 2.0), (0.0, 3.0)]);
+        cfg.n_init = 3;
+        cfg.seed = 11;
+        cfg.refit_growth = growth;
+        cfg.inner.direct_evals_per_dim = 60;
+        cfg
+    }
+
+    /// Run `steps` ask/tell steps and return the suggestions.
+    fn run(opt: &mut Optimizer, steps: usize) -> Vec<Vec<f64>> {
+        (0..steps)
+            .map(|_| {
+                let s = opt.ask(&[]).unwrap();
+                opt.tell(&s.x, branin_like(&s.x)).unwrap();
+                s.x
+            })
+            .collect()
+    }
+
+    #[test]
+    fn refit_growth_thins_the_refits_as_documented() {
+        let steps = 40;
+        let mut opt = Optimizer::new(config(0.1)).unwrap();
+        run(&mut opt, steps);
+        opt.model().unwrap();
+        // Independent count: the first fit at n = 1 (the first model-based use is the second
+        // init ask, which sees one observation), then a refit whenever
+        // n - n_fit >= max(1, ceil(0.1 n_fit)), checked at every n the optimizer reaches.
+        let mut n_fit = 1usize;
+        let mut fits = 1usize;
+        for n in 2..=steps {
+            if n - n_fit >= 1usize.max((0.1 * n_fit as f64).ceil() as usize) {
+                n_fit = n;
+                fits += 1;
+            }
+        }
+        let st = opt.state().unwrap();
+        assert_eq!((st.n_refits, st.n_fit), (fits, n_fit));
+        // Without growth every observation refits.
+        let mut every = Optimizer::new(config(0.0)).unwrap();
+        run(&mut every, steps);
+        every.model().unwrap();
+        assert_eq!(every.state().unwrap().n_refits, steps);
+        assert!(fits < steps - 10, "{fits}");
+    }
+
+    #[test]
+    fn resume_from_state_is_exact_with_thinned_refits() {
+        let mut whole = Optimizer::new(config(0.2)).unwrap();
+        let all = run(&mut whole, 30);
+        let mut first = Optimizer::new(config(0.2)).unwrap();
+        run(&mut first, 18);
+        let state = first.state().unwrap();
+        let (x, y) = first.data();
+        let mut resumed = Optimizer::new(config(0.2)).unwrap();
+        for (p, &v) in x.chunks_exact(2).zip(&y) {
+            resumed.tell(p, v).unwrap();
+        }
+        resumed.set_init_used(first.init_used());
+        resumed.set_state(&state).unwrap();
+        assert_eq!(run(&mut resumed, 12), all[18..].to_vec());
+    }
+
+    #[test]
+    fn rejects_bad_refit_growth() {
+        for g in [f64::NAN, -0.1, f64::INFINITY] {
+            match Optimizer::new(config(g)) {
+                Err(Error::InvalidArgument { name, .. }) => assert_eq!(name, "refit_growth"),
+                other => panic!("refit_growth = {g}: expected InvalidArgument, got {other:?}"),
+            }
+        }
+    }
 }

@@ -58,7 +58,7 @@ impl PyOptimizer {
     #[new]
     #[pyo3(signature = (bounds, *, acquisition="gp-ucb", kappa=None, delta=0.1, n_init=None,
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
-        kappa_scale=None,
+        refit_growth=0.05, warm_refit_max_iter=0, kappa_scale=None,
         output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -73,6 +73,8 @@ impl PyOptimizer {
         refit_every: usize,
         restarts: usize,
         full_refit_every: usize,
+        refit_growth: f64,
+        warm_refit_max_iter: usize,
         kappa_scale: Option<f64>,
         output_transform: &str,
         direct_evals_per_dim: usize,
@@ -101,6 +103,8 @@ impl PyOptimizer {
         cfg.refit_every = refit_every;
         cfg.restarts = restarts;
         cfg.full_refit_every = full_refit_every;
+        cfg.refit_growth = refit_growth;
+        cfg.warm_refit_max_iter = warm_refit_max_iter;
         if let Some(nu) = kappa_scale {
             cfg.acquisition = cfg.acquisition.clone().with_nu(nu).map_err(to_py_err)?;
         }

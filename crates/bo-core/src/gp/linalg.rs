@@ -11,6 +11,11 @@ use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 
 /// Block size of the blocked algorithms: the inner dimension handed to `gemm`.
 const NB: usize = 128;
+/// Block size of [`solve_lower_multi`]: smaller than `NB` because its diagonal blocks are
+/// solved one right-hand side at a time (vector `axpy`s), which is several times slower per
+/// flop than the `gemm` update below them; with 32 most of the work goes to `gemm` already at
+/// n = 100 (measured: 2,000 candidates at n = 200, d = 8 take 1.3× less time than with 128).
+const NB_MULTI: usize = 32;
 /// Column-chunk width of the Cholesky trailing update (fewer, larger `gemm` calls).
 const TRAIL_W: usize = 256;
 
@@ -121,6 +126,70 @@ pub(crate) fn solve_lower_in_place(l: DMatrixView<'_, f64>, mut b: DMatrixViewMu
     }
 }
 
+/// Solve `L X = B` in place for lower-triangular `l` (n × n) and `m` right-hand sides stored
+/// column-major in `b` (`b.len() == n · m`, column `c` at `[c·n, (c+1)·n)`). Blocked: each
+/// diagonal block is solved column by column with the block in cache, and the rows below it
+/// are updated by one `gemm` for all `m` columns, so `L` streams through memory once per
+/// block instead of once per right-hand side. `top` is scratch (grows to `NB · m`); no other
+/// allocation.
+pub(crate) fn solve_lower_multi(l: &DMatrix<f64>, b: &mut [f64], m: usize, top: &mut Vec<f64>) {
+    let n = l.nrows();
+    debug_assert_eq!(b.len(), n * m);
+    let s = l.as_slice();
+    let mut k0 = 0;
+    while k0 < n {
+        let k1 = (k0 + NB_MULTI).min(n);
+        let w = k1 - k0;
+        for c in 0..m {
+            let x = &mut b[c * n + k0..c * n + k1];
+            for j in 0..w {
+                let col = &s[(k0 + j) * n + k0..(k0 + j) * n + k1];
+                let v = x[j] / col[j];
+                x[j] = v;
+                if v != 0.0 {
+                    for (xi, &li) in x[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                        *xi -= li * v;
+                    }
+                }
+            }
+        }
+        if k1 < n {
+            top.clear();
+            for c in 0..m {
+                top.extend_from_slice(&b[c * n + k0..c * n + k1]);
+            }
+            let tv = DMatrixView::from_slice(top, w, m);
+            let mut rest =
+                DMatrixViewMut::from_slice_with_strides_mut(&mut b[k1..], n - k1, m, 1, n);
+            rest.gemm(-1.0, &l.view((k1, k0), (n - k1, w)), &tv, 1.0);
+        }
+        k0 = k1;
+    }
+}
+
+/// `Σ a_i b_i` over the common length, with eight independent partial sums: a plain
+/// `iter().sum()` is one serial chain of floating-point adds (the compiler may not reorder
+/// them), bound by the add latency; eight chains vectorize and pipeline. The summation order
+/// is fixed, so the result is deterministic.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0.0f64; 8];
+    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
 /// Solve `L x = b` in place for one right-hand side (`b` has length n). Allocation-free.
 #[inline]
 pub(crate) fn solve_lower_vec(l: &DMatrix<f64>, b: &mut [f64]) {
@@ -140,6 +209,13 @@ pub(crate) fn solve_lower_vec(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 /// Solve `Lᵀ x = b` in place for one right-hand side (`b` has length n). Allocation-free.
+///
+/// The dot products are summed serially, in index order. This is the solve behind
+/// `alpha = K⁻¹ y`, where the order matters on degenerate data: with hundreds of duplicated
+/// inputs and tiny noise, `alpha` is of order 1e11 with alternating signs and the predictive
+/// mean `k_*ᵀ alpha` is a massive cancellation that the serial order gets exactly right
+/// (`tests/test_reliability.py::test_gp_hundreds_of_duplicates`); the blocked [`dot`]
+/// misses it by 0.09. See [`solve_lower_t_vec_fast`] for the hot path.
 #[inline]
 pub(crate) fn solve_lower_t_vec(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
@@ -153,6 +229,21 @@ pub(crate) fn solve_lower_t_vec(l: &DMatrix<f64>, b: &mut [f64]) {
             .map(|(x, y)| x * y)
             .sum();
         b[j] = (b[j] - dot) / col[j];
+    }
+}
+
+/// [`solve_lower_t_vec`] with the dot products in eight independent partial sums ([`dot`]):
+/// 1.5× faster at n = 100 (a serial sum is bound by the floating-point add latency). Used for
+/// `K⁻¹ k_*` in the gradient of the predictive variance, evaluated hundreds of times per
+/// acquisition search, where the summation order does not matter.
+#[inline]
+pub(crate) fn solve_lower_t_vec_fast(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    debug_assert_eq!(b.len(), n);
+    let s = l.as_slice();
+    for j in (0..n).rev() {
+        let col = &s[j * n..(j + 1) * n];
+        b[j] = (b[j] - dot(&b[j + 1..], &col[j + 1..])) / col[j];
     }
 }
 
@@ -241,9 +332,21 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|_| r.normal()).collect();
             let mut v = b.clone();
             solve_lower_vec(&l, &mut v);
+            let mut v2 = v.clone();
             solve_lower_t_vec(&l, &mut v);
+            solve_lower_t_vec_fast(&l, &mut v2);
+            assert!(
+                v.iter()
+                    .zip(&v2)
+                    .all(|(a, b)| (a - b).abs() <= 1e-12 * a.abs().max(1.0))
+            );
             let res = &a * nalgebra::DVector::from_vec(v) - nalgebra::DVector::from_vec(b);
             assert!(res.abs().max() < 1e-9);
+            let mut bm: Vec<f64> = bmat.as_slice().to_vec();
+            let mut top = Vec::new();
+            solve_lower_multi(&l, &mut bm, 7, &mut top);
+            let xm = DMatrix::from_column_slice(n, 7, &bm);
+            assert!((&l * &xm - &bmat).abs().max() < 1e-10);
             let mut linv = DMatrix::zeros(n, n);
             let mut kinv = DMatrix::zeros(n, n);
             inverse_from_cholesky(&l, &mut linv, &mut kinv);

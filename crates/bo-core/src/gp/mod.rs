@@ -114,6 +114,32 @@ impl PredictWorkspace {
     }
 }
 
+/// Candidates per unit of work of [`GaussianProcess::predict_batch`]: the columns of one
+/// blocked triangular solve, and the grain of the parallel split.
+const BATCH_COLS: usize = 64;
+/// Below this many training points a batch is solved on the calling thread: the solve is too
+/// short to pay for handing work to the pool.
+const BATCH_PAR_MIN_N: usize = 160;
+
+/// Per-chunk scratch of [`BatchWorkspace`].
+#[derive(Debug, Clone, Default)]
+struct BatchScratch {
+    /// Scaled query point (length d).
+    z: Vec<f64>,
+    /// Rows of the current diagonal block, copied out for the `gemm` update (≤ 32 × 64).
+    top: Vec<f64>,
+}
+
+/// Reusable buffers for [`GaussianProcess::predict_batch`]; create once (e.g. per acquisition
+/// optimization) with [`BatchWorkspace::default`]. It grows to the largest batch and GP seen
+/// and is then reused without allocating.
+#[derive(Debug, Clone, Default)]
+pub struct BatchWorkspace {
+    /// `k_*` of every candidate, then `L⁻¹ k_*`: n × m, column-major.
+    kq: Vec<f64>,
+    scratch: Vec<BatchScratch>,
+}
+
 /// An exact GP posterior on `n ≥ 1` training points.
 ///
 /// Built by [`GaussianProcess::new`] (given hyperparameters) or [`GaussianProcess::fit`]
@@ -742,6 +768,105 @@ impl GaussianProcess {
         }
     }
 
+    /// Predictive mean and latent variance at `m` points, for an inner loop that evaluates many
+    /// candidates at once (the DIRECT stage of the acquisition search): unvalidated (the points
+    /// must be finite), allocation-free once `ws` has grown, and O(m n d + m n²) with the
+    /// triangular solves blocked through `gemm` for all `m` points together (see
+    /// `linalg::solve_lower_multi`). Large batches on large GPs are split into chunks of 64
+    /// points that run on the rayon pool; each point's arithmetic is the same either way.
+    ///
+    /// * `xs` — row-major m × d query points (same units as the training inputs).
+    /// * `mean_out`, `var_out` — length m; the variance is clipped into `[0, s_f²]`.
+    ///
+    /// Agrees with [`GaussianProcess::predict_one`] to rounding. Panics if the lengths disagree
+    /// (a programming error).
+    pub fn predict_batch(
+        &self,
+        xs: &[f64],
+        ws: &mut BatchWorkspace,
+        mean_out: &mut [f64],
+        var_out: &mut [f64],
+    ) {
+        let (n, d, m) = (self.n(), self.d, mean_out.len());
+        assert!(
+            xs.len() == m * d && var_out.len() == m,
+            "predict_batch: buffers have the wrong length"
+        );
+        if m == 0 {
+            return;
+        }
+        if ws.kq.len() < n * m {
+            ws.kq.resize(n * m, 0.0);
+        }
+        let chunks = m.div_ceil(BATCH_COLS);
+        if ws.scratch.len() < chunks {
+            ws.scratch.resize_with(chunks, BatchScratch::default);
+        }
+        let kq = &mut ws.kq[..n * m];
+        let scratch = &mut ws.scratch[..chunks];
+        if chunks > 1 && n >= BATCH_PAR_MIN_N {
+            kq.par_chunks_mut(n * BATCH_COLS)
+                .zip(mean_out.par_chunks_mut(BATCH_COLS))
+                .zip(var_out.par_chunks_mut(BATCH_COLS))
+                .zip(xs.par_chunks(BATCH_COLS * d))
+                .zip(scratch.par_iter_mut())
+                .for_each(|((((k, mu), var), q), s)| self.batch_chunk(q, k, mu, var, s));
+        } else {
+            for ((((k, mu), var), q), s) in kq
+                .chunks_mut(n * BATCH_COLS)
+                .zip(mean_out.chunks_mut(BATCH_COLS))
+                .zip(var_out.chunks_mut(BATCH_COLS))
+                .zip(xs.chunks(BATCH_COLS * d))
+                .zip(scratch.iter_mut())
+            {
+                self.batch_chunk(q, k, mu, var, s);
+            }
+        }
+    }
+
+    /// One chunk of [`GaussianProcess::predict_batch`]: `q` holds `mu.len()` points.
+    fn batch_chunk(
+        &self,
+        q: &[f64],
+        kq: &mut [f64],
+        mean_out: &mut [f64],
+        var_out: &mut [f64],
+        s: &mut BatchScratch,
+    ) {
+        let (n, d, cnt) = (self.n(), self.d, mean_out.len());
+        let kind = self.kernel.kind();
+        let sf2 = self.kernel.signal_variance();
+        let il = self.kernel.inv_lengthscales();
+        s.z.resize(d, 0.0);
+        for c in 0..cnt {
+            for p in 0..d {
+                s.z[p] = q[c * d + p] * il[p];
+            }
+            let col = &mut kq[c * n..(c + 1) * n];
+            let mut mu = self.mean_value;
+            for (j, kv) in col.iter_mut().enumerate() {
+                let v = sf2 * kind.value(sq_dist(&self.xs[j * d..(j + 1) * d], &s.z));
+                *kv = v;
+                mu += v * self.alpha[j];
+            }
+            mean_out[c] = mu;
+        }
+        linalg::solve_lower_multi(&self.l, &mut kq[..n * cnt], cnt, &mut s.top);
+        for (c, out) in var_out.iter_mut().enumerate() {
+            let col = &kq[c * n..(c + 1) * n];
+            let vv = linalg::dot(col, col);
+            *out = (sf2 - vv).clamp(0.0, sf2);
+        }
+    }
+
+    /// Predictive mean alone at one point `x` (length d): O(n d), no triangular solve (use it
+    /// where the variance is not needed, e.g. to rank the training points by posterior mean).
+    /// Allocation-free given a workspace from [`GaussianProcess::workspace`]. Panics if
+    /// `x.len() != d`.
+    pub fn predict_mean(&self, x: &[f64], ws: &mut PredictWorkspace) -> f64 {
+        self.kstar(x, ws, false)
+    }
+
     /// Allocating convenience form of [`GaussianProcess::predict_into`]: returns
     /// `(mean, variance)`, each of length m.
     pub fn predict(&self, xs: &[f64], include_noise: bool) -> Result<(Vec<f64>, Vec<f64>)> {
@@ -788,7 +913,7 @@ impl GaussianProcess {
         let mu = self.kstar(x, ws, false);
         linalg::solve_lower_vec(&self.l, &mut ws.k);
         let sf2 = self.kernel.signal_variance();
-        let vv: f64 = ws.k.iter().map(|v| v * v).sum();
+        let vv = linalg::dot(&ws.k, &ws.k);
         (mu, (sf2 - vv).clamp(0.0, sf2))
     }
 
@@ -813,11 +938,11 @@ impl GaussianProcess {
         let mu = self.kstar(x, ws, true);
         let sf2 = self.kernel.signal_variance();
         linalg::solve_lower_vec(&self.l, &mut ws.k);
-        let vv: f64 = ws.k.iter().map(|v| v * v).sum();
+        let vv = linalg::dot(&ws.k, &ws.k);
         let raw = sf2 - vv;
         let var = raw.clamp(0.0, sf2);
         // ws.k ← β = K⁻¹ k_* = L⁻ᵀ v
-        linalg::solve_lower_t_vec(&self.l, &mut ws.k);
+        linalg::solve_lower_t_vec_fast(&self.l, &mut ws.k);
         dmu.iter_mut().for_each(|v| *v = 0.0);
         dvar.iter_mut().for_each(|v| *v = 0.0);
         let n = self.n();
@@ -898,6 +1023,47 @@ impl GaussianProcess {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The batched path (blocked solves, chunks, parallel split) agrees with the one-point
+    /// path, across the block size (128) and the chunk/parallel thresholds.
+    #[test]
+    fn predict_batch_matches_predict_one() {
+        use crate::rng::Rng;
+        let d = 3;
+        for &n in &[1usize, 40, 130, 300] {
+            let mut rng = Rng::new(n as u64);
+            let x: Vec<f64> = (0..n * d).map(|_| rng.uniform()).collect();
+            let y: Vec<f64> = x
+                .chunks_exact(d)
+                .map(|r| (5.0 * r[0]).sin() + r[1])
+                .collect();
+            let hyp = Hyperparameters::isotropic(d, 0.3, 1.5, 1e-4);
+            let gp =
+                GaussianProcess::new(KernelKind::Matern52, &hyp, MeanFunction::Estimated, &x, &y)
+                    .unwrap();
+            let mut bws = BatchWorkspace::default();
+            let mut ws = gp.workspace();
+            for &m in &[1usize, 7, 64, 65, 200] {
+                let q: Vec<f64> = (0..m * d).map(|_| rng.uniform()).collect();
+                let (mut mu, mut var) = (vec![0.0; m], vec![0.0; m]);
+                gp.predict_batch(&q, &mut bws, &mut mu, &mut var);
+                for (i, p) in q.chunks_exact(d).enumerate() {
+                    let (m1, v1) = gp.predict_one(p, &mut ws);
+                    assert!(
+                        (mu[i] - m1).abs() < 1e-10,
+                        "n={n} m={m} mean {} vs {m1}",
+                        mu[i]
+                    );
+                    assert!(
+                        (var[i] - v1).abs() < 1e-10,
+                        "n={n} m={m} var {} vs {v1}",
+                        var[i]
+                    );
+                    assert_eq!(gp.predict_mean(p, &mut ws), m1);
+                }
+            }
+        }
+    }
 
     #[test]
     fn indefinite_matrix_exhausts_the_jitter_ladder() {

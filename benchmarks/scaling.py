@@ -1,0 +1,255 @@
+"""Scaling study of the engine (issue #7): time per ``ask`` against the number of observations.
+
+For each n in ``--sizes`` (default 50, 100, 200, 500, 1000, 2000) in d = 8, an optimizer
+(``gaitbo._core.Optimizer``, the engine behind :class:`gaitbo.BayesOpt`) is told n - 1 uniform
+random points of a smooth 8-D test function and fitted once; then ``--reps`` times one more
+random observation is told and the next ``ask`` is timed. Two schedules are measured:
+
+* ``refit every step`` (``refit_every=1, refit_growth=0``): every timed ask re-estimates the
+  MAP hyperparameters (one warm-started L-BFGS-B run; O(n^3) per likelihood evaluation) and
+  then searches the acquisition;
+* ``between refits`` (``refit_every`` huge): the new observation extends the Cholesky factor
+  in O(n^2) and only the acquisition search runs. With the default schedule
+  (``refit_growth=0.05``) this is what most steps cost; the amortized cost of the default is
+  ``between + (refit - between) / k`` with ``k = max(1, ceil(0.05 (n - 1)))`` steps per refit,
+  reported as a computed column.
+
+The log-log slope of time against n is fitted by least squares over n >= 200 (the asymptotic
+regime) and over all sizes. With ``--minimize`` it also runs ``gaitbo.minimize`` with its
+default settings for 200 evaluations on the 8-D stochastic LQR and reports the median ask time
+per iteration (objective time excluded).
+
+Run (release build: ``maturin develop --release``)::
+
+    python benchmarks/scaling.py --minimize --out results/scaling --img docs/img/scaling_ask.png
+
+Writes ``scaling.md`` and ``scaling.json`` to ``--out`` and the figure to ``--img``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+D = 8
+REFIT_GROWTH = 0.05
+
+
+def _objective(x: np.ndarray) -> float:
+    """A smooth 8-D function on the unit cube (values of order 1)."""
+    return float(
+        math.sin(4.0 * x[0]) + 3.0 * (x[1] - 0.5) ** 2 + x[2] * x[3] + np.sum((x[4:] - 0.3) ** 2)
+    )
+
+
+def time_asks(n: int, refit_every: int, reps: int, seed: int = 7) -> dict[str, Any]:
+    """Median wall time of ``reps`` asks at n observations (see the module docs)."""
+    from gaitbo import _core
+
+    rng = np.random.default_rng(seed + n)
+    bounds = np.tile([0.0, 1.0], (D, 1))
+    # One start for the set-up fit: the random restarts would only slow the set-up down.
+    opt = _core.Optimizer(
+        bounds, n_init=0, seed=1, refit_every=refit_every, refit_growth=0.0, restarts=0
+    )
+    for _ in range(n - 1):
+        x = rng.uniform(size=D)
+        opt.tell(x, _objective(x))
+    empty = np.zeros((0, D))
+    t0 = time.perf_counter()
+    opt.ask(empty)
+    setup = time.perf_counter() - t0
+    times = []
+    for _ in range(reps):
+        x = rng.uniform(size=D)
+        opt.tell(x, _objective(x))
+        t0 = time.perf_counter()
+        opt.ask(empty)
+        times.append(time.perf_counter() - t0)
+    return {"n": n, "median": statistics.median(times), "times": times, "setup_fit": setup}
+
+
+def loglog_slope(ns: list[int], ts: list[float], n_min: int = 0) -> float:
+    """Least-squares slope of log t against log n over the sizes n >= n_min."""
+    pts = [(math.log(n), math.log(t)) for n, t in zip(ns, ts) if n >= n_min]
+    if len(pts) < 2:
+        return float("nan")
+    x, y = np.array(pts).T
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def minimize_run(n_evals: int, seeds: list[int]) -> dict[str, Any]:
+    """Median ask time per iteration of default ``gaitbo.minimize`` runs on the 8-D LQR."""
+    import gaitbo
+    from gaitbo.problems import StochasticLQR
+
+    p = StochasticLQR()
+    out = []
+    for s in seeds:
+
+        def f(x: np.ndarray, s: int = s, k: list[int] = [0]) -> float:  # noqa: B006
+            k[0] += 1
+            return float(p.evaluate(x, seed=1000 * s + k[0]))
+
+        t0 = time.perf_counter()
+        res = gaitbo.minimize(f, p.bounds, n_evals=n_evals, seed=s)
+        wall = time.perf_counter() - t0
+        asks = [h["ask_time"] for h in res.history]
+        evals = [h.get("eval_time", 0.0) for h in res.history]
+        out.append(
+            {
+                "seed": s,
+                "median_ask": statistics.median(asks),
+                "mean_ask": statistics.fmean(asks),
+                "max_ask": max(asks),
+                "wall": wall,
+                "objective_time": sum(evals),
+                "regret": float(p.expected_log_cost(res.x) - p.f_opt),
+            }
+        )
+    return {"n_evals": n_evals, "runs": out}
+
+
+def _figure(rows: list[dict[str, Any]], path: str, slopes: dict[str, float]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ns = [r["n"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.loglog(
+        ns,
+        [r["refit"] for r in rows],
+        "o-",
+        color="#c0392b",
+        label=f"refit every step (slope {slopes['refit']:.2f})",
+    )
+    ax.loglog(
+        ns,
+        [r["amortized"] for r in rows],
+        "s--",
+        color="#7f8c8d",
+        label=f"default schedule, amortized (slope {slopes['amortized']:.2f})",
+    )
+    ax.loglog(
+        ns,
+        [r["between"] for r in rows],
+        "^-",
+        color="#2471a3",
+        label=f"between refits (slope {slopes['between']:.2f})",
+    )
+    ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax.text(ns[0], 1.08, "1 s", fontsize=8)
+    ax.set_xlabel("observations n (d = 8)")
+    ax.set_ylabel("time per ask [s]")
+    ax.set_title("gaitbo: one ask vs n (slopes fitted over n >= 200)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", default="50,100,200,500,1000,2000")
+    ap.add_argument("--reps", type=int, default=3, help="timed asks per size and schedule")
+    ap.add_argument("--out", default="results/scaling")
+    ap.add_argument("--img", default=None, help="write the figure here (e.g. docs/img/...)")
+    ap.add_argument("--minimize", action="store_true", help="also time 200-evaluation runs")
+    ap.add_argument("--minimize-seeds", default="0,1,2")
+    args = ap.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    rows = []
+    for n in sizes:
+        r = time_asks(n, 1, args.reps)
+        b = time_asks(n, 10**9, args.reps)
+        k = max(1, math.ceil(REFIT_GROWTH * (n - 1)))
+        amort = b["median"] + max(r["median"] - b["median"], 0.0) / k
+        rows.append(
+            {
+                "n": n,
+                "refit": r["median"],
+                "between": b["median"],
+                "k": k,
+                "amortized": amort,
+                "refit_times": r["times"],
+                "between_times": b["times"],
+            }
+        )
+        print(
+            f"n={n}: refit {r['median']:.4f} s, between {b['median']:.4f} s, "
+            f"amortized (k={k}) {amort:.4f} s",
+            flush=True,
+        )
+    ns = [r["n"] for r in rows]
+    slopes = {
+        key: loglog_slope(ns, [r[key] for r in rows], 200)
+        for key in rows[0]
+        if key in ("refit", "between", "amortized")
+    }
+    slopes_all = {key: loglog_slope(ns, [r[key] for r in rows]) for key in slopes}
+    lines = [
+        "| n | ask, refit every step | ask, between refits | default schedule: steps per "
+        "refit k | amortized per ask |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['refit'] * 1e3:.1f} ms | {r['between'] * 1e3:.1f} ms | {r['k']} "
+            f"| {r['amortized'] * 1e3:.1f} ms |"
+        )
+    lines.append(
+        "| log-log slope, n >= 200 (all n) | "
+        + " | ".join(
+            f"{slopes[k]:.2f} ({slopes_all[k]:.2f})" if k != "k" else "—"
+            for k in ("refit", "between", "k", "amortized")
+        )
+        + " |"
+    )
+    result: dict[str, Any] = {
+        "rows": rows,
+        "slopes_n_ge_200": slopes,
+        "slopes_all": slopes_all,
+        "load_before": os.getloadavg(),
+    }
+    if args.minimize:
+        seeds = [int(s) for s in args.minimize_seeds.split(",")]
+        m = minimize_run(200, seeds)
+        result["minimize"] = m
+        lines.append("")
+        lines.append(
+            "| `gaitbo.minimize` run, 8-D LQR, 200 evaluations, defaults | median ask | mean ask "
+            "| max ask | wall (objective) | regret |"
+        )
+        lines.append("|---|---|---|---|---|---|")
+        for run in m["runs"]:
+            lines.append(
+                f"| seed {run['seed']} | {run['median_ask'] * 1e3:.1f} ms "
+                f"| {run['mean_ask'] * 1e3:.1f} ms | {run['max_ask'] * 1e3:.0f} ms "
+                f"| {run['wall']:.1f} s ({run['objective_time']:.2f} s) | {run['regret']:.3f} |"
+            )
+    result["load_after"] = os.getloadavg()
+    table = "\n".join(lines)
+    print(table)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "scaling.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(args.out, "scaling.json"), "w") as fh:
+        json.dump(result, fh, indent=1)
+    if args.img:
+        _figure(rows, args.img, slopes)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
