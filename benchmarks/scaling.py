@@ -19,9 +19,16 @@ regime) and over all sizes. With ``--minimize`` it also runs ``gaitbo.minimize``
 default settings for 200 evaluations on the 8-D stochastic LQR and reports the median ask time
 per iteration (objective time excluded).
 
+With ``--schedule 0.05,0`` it instead compares refit schedules on the LQR experiment of
+``docs/lqr.md`` (``gaitbo.experiments.lqr.run_one``: 15 random gains + 200 BO steps, the
+experiment's settings or, with ``--schedule-options default``, the engine's defaults), one
+``refit_growth`` value at a time over ``--schedule-runs`` runs: the regret of the
+recommendation in exact log expected cost and the wall time per run.
+
 Run (release build: ``maturin develop --release``)::
 
     python benchmarks/scaling.py --minimize --out results/scaling --img docs/img/scaling_ask.png
+    python benchmarks/scaling.py --schedule 0.05,0 --schedule-runs 10
 
 Writes ``scaling.md`` and ``scaling.json`` to ``--out`` and the figure to ``--img``.
 """
@@ -117,6 +124,47 @@ def minimize_run(n_evals: int, seeds: list[int]) -> dict[str, Any]:
     return {"n_evals": n_evals, "runs": out}
 
 
+def schedule_study(growths: list[float], runs: int, which: str) -> list[str]:
+    """Regret and wall time of the LQR experiment per ``refit_growth`` (see the module docs)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    jobs = [(r, g, which) for g in growths for r in range(runs)]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=ctx) as ex:
+        res = list(ex.map(_schedule_job, jobs))
+    lines = [
+        f"| `refit_growth` ({which} settings, {runs} runs) | mean regret | median regret "
+        "| wall per run |",
+        "|---|---|---|---|",
+    ]
+    for g in growths:
+        regs = [r[2] for r in res if r[1] == g]
+        walls = [r[3] for r in res if r[1] == g]
+        lines.append(
+            f"| {g} | {statistics.fmean(regs):.4f} | {statistics.median(regs):.4f} "
+            f"| {statistics.fmean(walls):.1f} s |"
+        )
+    return lines
+
+
+def _schedule_job(job: tuple[int, float, str]) -> tuple[int, float, float, float]:
+    from gaitbo.experiments.lqr import run_one
+
+    run, growth, which = job
+    opts: dict[str, Any] = {"refit_growth": growth}
+    if which == "lqr":  # the experiment's defaults (docs/lqr.md)
+        opts.update(
+            output_transform="log-log-tail",
+            direct_evals_per_dim=500,
+            lbfgs_starts=10,
+            kernel="matern52",
+        )
+    t0 = time.perf_counter()
+    r = run_one(run, 0, 215, 15, 100, opts)
+    return run, growth, float(r["regret"]), time.perf_counter() - t0
+
+
 def _figure(rows: list[dict[str, Any]], path: str, slopes: dict[str, float]) -> None:
     import matplotlib
 
@@ -167,7 +215,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--img", default=None, help="write the figure here (e.g. docs/img/...)")
     ap.add_argument("--minimize", action="store_true", help="also time 200-evaluation runs")
     ap.add_argument("--minimize-seeds", default="0,1,2")
+    ap.add_argument("--schedule", default=None, help="compare these refit_growth values")
+    ap.add_argument("--schedule-runs", type=int, default=10)
+    ap.add_argument("--schedule-options", choices=("lqr", "default"), default="lqr")
     args = ap.parse_args(argv)
+    if args.schedule is not None:
+        growths = [float(g) for g in args.schedule.split(",")]
+        print("\n".join(schedule_study(growths, args.schedule_runs, args.schedule_options)))
+        return 0
     sizes = [int(s) for s in args.sizes.split(",")]
     rows = []
     for n in sizes:

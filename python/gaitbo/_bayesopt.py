@@ -112,8 +112,9 @@ class BayesOpt:
     kernel : {"se_ard", "matern52"}
         GP covariance; the paper's is SE-ARD.
     refit_every : int
-        Re-estimate the MAP hyperparameters every ``refit_every`` observations (1 = always);
-        in between, observations are added to the Cholesky factor incrementally.
+        Re-estimate the MAP hyperparameters at most every ``refit_every`` observations (with
+        ``refit_growth=0``, exactly every ``refit_every``; 1 = always); in between,
+        observations are added to the Cholesky factor incrementally.
     refit_growth : float
         Also wait until the data have grown by this fraction since the last fit: a refit is
         due once ``n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))``. Default

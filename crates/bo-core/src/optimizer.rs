@@ -2,12 +2,15 @@
 //!
 //! * Inputs are scaled to the unit cube and outputs transformed ([`crate::transform`]) before
 //!   the GP sees them; everything the caller sees is in the user's units.
-//! * Line 3 (train a model): the GP's hyperparameters are re-estimated by MAP after every
-//!   observation (or every `refit_every` observations, with O(n²) incremental Cholesky updates
-//!   in between), warm-started from the previous fit.
+//! * Line 3 (train a model): the GP's hyperparameters are re-estimated by MAP, warm-started
+//!   from the previous fit, on a schedule that thins as the data grow (every observation up to
+//!   n = 20, then once the data have grown by [`OptimizerConfig::refit_growth`] = 5%, and never
+//!   more often than every `refit_every` observations); in between, observations extend the Cholesky
+//!   factor in O(n²) with the hyperparameters kept.
 //! * Lines 5–6 (acquisition and its optimum): the acquisition (GP-UCB by default) is minimized
-//!   by DIRECT over the unit cube, then the best DIRECT points are refined by L-BFGS-B with
-//!   analytic gradients (paper Section 2.4).
+//!   by DIRECT over the unit cube (each DIRECT iteration's candidates evaluated in one batch),
+//!   then the best DIRECT points are refined by L-BFGS-B with analytic gradients (paper
+//!   Section 2.4), the starts in parallel.
 //! * The recommendation is the evaluated point with the lowest posterior mean, not the luckiest
 //!   observation: under noise the latter is biased low.
 //!
@@ -29,7 +32,7 @@ use crate::transform::{FittedTransform, OutputTransform};
 use rayon::prelude::*;
 
 /// Default [`OptimizerConfig::refit_growth`]: refit once the data have grown by 5% since the
-/// last fit (and at least `refit_every` observations). Measured on the 8-D stochastic LQR
+/// last fit (and by at least `refit_every` observations). Measured on the 8-D stochastic LQR
 /// (BENCHMARKS.md, "Refit schedule"): the same regret as refitting at every step, at a third
 /// of the median cost per iteration over a 200-evaluation run.
 pub const DEFAULT_REFIT_GROWTH: f64 = 0.05;
@@ -83,14 +86,15 @@ pub struct OptimizerConfig {
     /// Every `full_refit_every`-th refit (and the first) uses the random restarts; the others
     /// start only from the previous optimum (default 5).
     pub full_refit_every: usize,
-    /// Re-estimate the hyperparameters every `refit_every` observations (default 1).
+    /// Re-estimate the hyperparameters at most every `refit_every` observations (default 1;
+    /// see `refit_growth` for the default schedule).
     pub refit_every: usize,
     /// Also wait until the data have grown by this fraction since the last fit: a refit is due
-    /// once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))` (finite, >= 0;
-    /// default [`DEFAULT_REFIT_GROWTH`] = 0.05; 0 lets `refit_every` alone decide). With 0.05 the hyperparameters are
-    /// re-estimated every observation up to n = 20, every 5 at n = 100 and every 50 at
-    /// n = 1000: one more point barely moves the MAP estimate of a large data set, while an
-    /// O(n³) refit at every step would dominate the cost of an `ask`.
+    /// once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))` (finite, >= 0; default
+    /// [`DEFAULT_REFIT_GROWTH`] = 0.05; 0 lets `refit_every` alone decide). With 0.05 the
+    /// hyperparameters are re-estimated every observation up to n = 20, every 5 at n = 100
+    /// and every 50 at n = 1000: one more point barely moves the MAP estimate of a large data
+    /// set, while an O(n³) refit at every step would dominate the cost of an `ask`.
     pub refit_growth: f64,
     /// L-BFGS-B iteration limit of the MAP refits that start only from the previous optimum
     /// (default 0 = no limit beyond the optimizer's own). A warm start is already close to the
