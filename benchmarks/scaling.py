@@ -9,8 +9,8 @@ random observation is told and the next ``ask`` is timed. Two schedules are meas
   MAP hyperparameters (one warm-started L-BFGS-B run; O(n^3) per likelihood evaluation) and
   then searches the acquisition;
 * ``between refits`` (``refit_every`` huge): the new observation extends the Cholesky factor
-  in O(n^2) and only the acquisition search runs. With the default schedule
-  (``refit_growth=0.05``) this is what most steps cost; the amortized cost of the default is
+  in O(n^2) and only the acquisition search runs. With the schedule ``refit_growth=0.05``
+  this is what most steps cost; its amortized cost is
   ``between + (refit - between) / k`` with ``k = max(1, ceil(0.05 (n - 1)))`` steps per refit,
   reported as a computed column.
 
@@ -124,17 +124,20 @@ def minimize_run(n_evals: int, seeds: list[int]) -> dict[str, Any]:
     return {"n_evals": n_evals, "runs": out}
 
 
-def schedule_study(growths: list[float], runs: int, which: str) -> list[str]:
+def schedule_study(
+    growths: list[float], runs: int, which: str, first_run: int = 0, warm: int = 0
+) -> list[str]:
     """Regret and wall time of the LQR experiment per ``refit_growth`` (see the module docs)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    jobs = [(r, g, which) for g in growths for r in range(runs)]
+    jobs = [(r, g, which, warm) for g in growths for r in range(first_run, first_run + runs)]
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=ctx) as ex:
         res = list(ex.map(_schedule_job, jobs))
     lines = [
-        f"| `refit_growth` ({which} settings, {runs} runs) | mean regret | median regret "
+        f"| `refit_growth` ({which} settings, `warm_refit_max_iter={warm}`, {runs} runs) "
+        "| mean regret | median regret "
         "| wall per run |",
         "|---|---|---|---|",
     ]
@@ -145,14 +148,26 @@ def schedule_study(growths: list[float], runs: int, which: str) -> list[str]:
             f"| {g} | {statistics.fmean(regs):.4f} | {statistics.median(regs):.4f} "
             f"| {statistics.fmean(walls):.1f} s |"
         )
+    # The runs share their random design and evaluation noise across the values compared, so
+    # the per-run differences to the first value are the sharper comparison.
+    base = {r[0]: r[2] for r in res if r[1] == growths[0]}
+    for g in growths[1:]:
+        diff = [r[2] - base[r[0]] for r in res if r[1] == g]
+        se = statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+        lines.append(
+            f"| paired: regret({g}) - regret({growths[0]}) | {statistics.fmean(diff):+.4f} "
+            f"± {se:.4f} (s.e.) | | |"
+        )
+    lines.append("")
+    lines.append("per run: " + ", ".join(f"({r[0]}, {r[1]}): {r[2]:.3f}" for r in res))
     return lines
 
 
-def _schedule_job(job: tuple[int, float, str]) -> tuple[int, float, float, float]:
+def _schedule_job(job: tuple[int, float, str, int]) -> tuple[int, float, float, float]:
     from gaitbo.experiments.lqr import run_one
 
-    run, growth, which = job
-    opts: dict[str, Any] = {"refit_growth": growth}
+    run, growth, which, warm = job
+    opts: dict[str, Any] = {"refit_growth": growth, "warm_refit_max_iter": warm}
     if which == "lqr":  # the experiment's defaults (docs/lqr.md)
         opts.update(
             output_transform="log-log-tail",
@@ -185,7 +200,7 @@ def _figure(rows: list[dict[str, Any]], path: str, slopes: dict[str, float]) -> 
         [r["amortized"] for r in rows],
         "s--",
         color="#7f8c8d",
-        label=f"default schedule, amortized (slope {slopes['amortized']:.2f})",
+        label=f"refit_growth=0.05, amortized (slope {slopes['amortized']:.2f})",
     )
     ax.loglog(
         ns,
@@ -218,10 +233,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--schedule", default=None, help="compare these refit_growth values")
     ap.add_argument("--schedule-runs", type=int, default=10)
     ap.add_argument("--schedule-options", choices=("lqr", "default"), default="lqr")
+    ap.add_argument("--schedule-first-run", type=int, default=0)
+    ap.add_argument("--schedule-warm-iter", type=int, default=0, help="warm_refit_max_iter")
     args = ap.parse_args(argv)
     if args.schedule is not None:
         growths = [float(g) for g in args.schedule.split(",")]
-        print("\n".join(schedule_study(growths, args.schedule_runs, args.schedule_options)))
+        lines = schedule_study(
+            growths,
+            args.schedule_runs,
+            args.schedule_options,
+            args.schedule_first_run,
+            args.schedule_warm_iter,
+        )
+        print("\n".join(lines))
         return 0
     sizes = [int(s) for s in args.sizes.split(",")]
     rows = []
@@ -254,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     slopes_all = {key: loglog_slope(ns, [r[key] for r in rows]) for key in slopes}
     lines = [
-        "| n | ask, refit every step | ask, between refits | default schedule: steps per "
+        "| n | ask, refit every step | ask, between refits | `refit_growth=0.05`: steps per "
         "refit k | amortized per ask |",
         "|---|---|---|---|---|",
     ]

@@ -55,7 +55,7 @@ def test_schedule_is_recorded_and_resume_is_exact(tmp_path):
 
 def test_journal_without_the_knobs_resumes_the_old_schedule(tmp_path):
     path = tmp_path / "old.jsonl"
-    opt = BayesOpt([(0.0, 1.0)] * 2, n_init=2, seed=1, journal=path, refit_growth=0.0)
+    opt = BayesOpt([(0.0, 1.0)] * 2, n_init=2, seed=1, journal=path)
     for _ in range(3):
         x = opt.ask()
         opt.tell(x, _quad(x))
@@ -65,7 +65,8 @@ def test_journal_without_the_knobs_resumes_the_old_schedule(tmp_path):
     path.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n")
     again = BayesOpt.resume(path)
     assert again.refit_growth == 0.0 and again.warm_refit_max_iter == 0
-    assert BayesOpt([(0.0, 1.0)], seed=0).refit_growth == 0.05  # today's default
+    fresh = BayesOpt([(0.0, 1.0)], seed=0)
+    assert fresh.refit_growth == 0.0 and fresh.warm_refit_max_iter == 0  # the defaults
 
 
 def test_loglog_slope_recovers_a_power_law():

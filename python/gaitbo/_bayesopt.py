@@ -42,7 +42,7 @@ ON_ERROR = ("penalize", "skip", "raise")
 PENALTY_MARGIN = 0.1
 
 #: Default ``refit_growth`` of :class:`BayesOpt` and :func:`minimize` (see there).
-DEFAULT_REFIT_GROWTH = 0.05
+DEFAULT_REFIT_GROWTH = 0.0
 
 
 def _check_bounds(bounds: Any) -> np.ndarray:
@@ -117,10 +117,11 @@ class BayesOpt:
         observations are added to the Cholesky factor incrementally.
     refit_growth : float
         Also wait until the data have grown by this fraction since the last fit: a refit is
-        due once ``n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))``. Default
-        ``0.05``: every observation up to n = 20, every 5th at n = 100, every 50th at
-        n = 1000 (measured in ``BENCHMARKS.md``: the same regret on the LQR at a fraction of
-        the cost). ``0`` refits by ``refit_every`` alone.
+        due once ``n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))``. Default ``0``
+        (``refit_every`` alone decides). ``0.05`` refits every observation up to n = 20,
+        every 5th at n = 100 and every 50th at n = 1000: for long runs (an ask at n = 2000 in
+        8-D then costs 0.67 s amortized instead of 6.9 s), at some cost in sample efficiency
+        on noisy problems (measured in ``BENCHMARKS.md``).
     warm_refit_max_iter : int
         Iteration limit of the L-BFGS-B runs of the refits that start from the previous
         hyperparameters only (full refits with random restarts always converge). ``0`` (the

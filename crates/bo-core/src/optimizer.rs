@@ -2,10 +2,10 @@
 //!
 //! * Inputs are scaled to the unit cube and outputs transformed ([`crate::transform`]) before
 //!   the GP sees them; everything the caller sees is in the user's units.
-//! * Line 3 (train a model): the GP's hyperparameters are re-estimated by MAP, warm-started
-//!   from the previous fit, on a schedule that thins as the data grow (every observation up to
-//!   n = 20, then once the data have grown by [`OptimizerConfig::refit_growth`] = 5%, and never
-//!   more often than every `refit_every` observations); in between, observations extend the Cholesky
+//! * Line 3 (train a model): the GP's hyperparameters are re-estimated by MAP after every
+//!   observation by default, warm-started from the previous fit; for long runs the schedule
+//!   can thin as the data grow ([`OptimizerConfig::refit_every`],
+//!   [`OptimizerConfig::refit_growth`]), and in between observations extend the Cholesky
 //!   factor in O(n²) with the hyperparameters kept.
 //! * Lines 5–6 (acquisition and its optimum): the acquisition (GP-UCB by default) is minimized
 //!   by DIRECT over the unit cube (each DIRECT iteration's candidates evaluated in one batch),
@@ -31,11 +31,12 @@ use crate::rng::Rng;
 use crate::transform::{FittedTransform, OutputTransform};
 use rayon::prelude::*;
 
-/// Default [`OptimizerConfig::refit_growth`]: refit once the data have grown by 5% since the
-/// last fit (and by at least `refit_every` observations). Measured on the 8-D stochastic LQR
-/// (BENCHMARKS.md, "Refit schedule"): the same regret as refitting at every step, at a third
-/// of the median cost per iteration over a 200-evaluation run.
-pub const DEFAULT_REFIT_GROWTH: f64 = 0.05;
+/// Default [`OptimizerConfig::refit_growth`]: 0, a refit at every observation (with the
+/// default `refit_every = 1`). Measured on the 8-D stochastic LQR with the default settings
+/// (BENCHMARKS.md, "Refit schedule", 20 runs): mean regret 0.250 refitting at every step
+/// against 0.284 with 0.02 and 0.317 with 0.05, while the median step of a 200-evaluation run
+/// costs 15–18 ms either way (7–9 ms with 0.02–0.05): sample efficiency decides.
+pub const DEFAULT_REFIT_GROWTH: f64 = 0.0;
 
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
@@ -91,10 +92,13 @@ pub struct OptimizerConfig {
     pub refit_every: usize,
     /// Also wait until the data have grown by this fraction since the last fit: a refit is due
     /// once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))` (finite, >= 0; default
-    /// [`DEFAULT_REFIT_GROWTH`] = 0.05; 0 lets `refit_every` alone decide). With 0.05 the
+    /// [`DEFAULT_REFIT_GROWTH`] = 0: `refit_every` alone decides). With 0.05 the
     /// hyperparameters are re-estimated every observation up to n = 20, every 5 at n = 100
-    /// and every 50 at n = 1000: one more point barely moves the MAP estimate of a large data
-    /// set, while an O(n³) refit at every step would dominate the cost of an `ask`.
+    /// and every 50 at n = 1000: for large data sets, where one more point barely moves the
+    /// MAP estimate and an O(n³) refit at every step would dominate the cost of an `ask`
+    /// (measured: 0.67 s amortized per ask at n = 2,000 in 8-D, against 6.9 s refitting every
+    /// step). On noisy problems with few hundred evaluations it costs sample efficiency (see
+    /// [`DEFAULT_REFIT_GROWTH`]).
     pub refit_growth: f64,
     /// L-BFGS-B iteration limit of the MAP refits that start only from the previous optimum
     /// (default 0 = no limit beyond the optimizer's own). A warm start is already close to the

@@ -58,7 +58,7 @@ impl PyOptimizer {
     #[new]
     #[pyo3(signature = (bounds, *, acquisition="gp-ucb", kappa=None, delta=0.1, n_init=None,
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
-        refit_growth=0.05, warm_refit_max_iter=0, kappa_scale=None,
+        refit_growth=0.0, warm_refit_max_iter=0, kappa_scale=None,
         output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
