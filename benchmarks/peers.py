@@ -13,7 +13,9 @@ What each library recommends is what its user gets back: gaitbo the evaluated po
 posterior mean (``BayesOpt.recommend``), egobox ``x_opt``, scikit-optimize ``result.x`` and
 bayesian-optimization ``max`` (the three peers: the best *observed* point). Every library starts
 from the same uniform random initial points (seeded per seed) and sees the same noise draws.
-Peers run with their defaults; gaitbo with its defaults, and on the LQR also with the settings of
+Peers run with their defaults; gaitbo with its defaults, on the noise-free functions also as
+``gaitbo-det`` (``min_noise_variance=1e-14``: the user declares the objective deterministic, as
+egobox assumes by default), and on the LQR also with the settings of
 ``gaitbo lqr`` (Matern-5/2, ``log-log-tail``, a larger acquisition search; docs/lqr.md).
 
 Noise of the noisy versions: sigma = 5 % of (median of f over the box - f_opt), the median
@@ -47,7 +49,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-LIBRARIES = ("gaitbo", "gaitbo-lqr", "egobox", "skopt", "bayes_opt")
+LIBRARIES = ("gaitbo", "gaitbo-det", "gaitbo-lqr", "egobox", "skopt", "bayes_opt")
 LIMBO = ("branin", "goldstein_price", "six_hump_camel", "hartmann3", "hartmann6", "rastrigin4")
 NOISE_FRACTION = 0.05
 
@@ -160,11 +162,13 @@ class Tracker:
         return y
 
 
-def run_gaitbo(p: Problem, seed: int, lqr_settings: bool) -> Tracker:
+def run_gaitbo(p: Problem, seed: int, lqr_settings: bool, deterministic: bool = False) -> Tracker:
     from gaitbo import BayesOpt
 
     t = Tracker(p, seed)
     opts: dict[str, Any] = {}
+    if deterministic:
+        opts = dict(min_noise_variance=1e-14)
     if lqr_settings:
         opts = dict(
             kernel="matern52",
@@ -277,6 +281,7 @@ def run_egobox(p: Problem, seed: int) -> Tracker:
 
 RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
     "gaitbo": lambda p, s: run_gaitbo(p, s, lqr_settings=False),
+    "gaitbo-det": lambda p, s: run_gaitbo(p, s, lqr_settings=False, deterministic=True),
     "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, lqr_settings=True),
     "egobox": run_egobox,
     "skopt": run_skopt,
@@ -325,6 +330,7 @@ def _version(lib: str) -> str:
     dist = {
         "gaitbo": "gaitbo",
         "gaitbo-lqr": "gaitbo",
+        "gaitbo-det": "gaitbo",
         "egobox": "egobox",
         "skopt": "scikit-optimize",
         "bayes_opt": "bayesian-optimization",
@@ -425,6 +431,7 @@ def _fmt_s(s: float) -> str:
 COLORS = {
     "gaitbo": "#1f77b4",
     "gaitbo-lqr": "#17becf",
+    "gaitbo-det": "#ff7f0e",
     "egobox": "#d62728",
     "skopt": "#2ca02c",
     "bayes_opt": "#9467bd",
@@ -538,6 +545,8 @@ def main(argv: list[str] | None = None) -> int:
         for lib in libs:
             if lib == "gaitbo-lqr" and prob != "lqr":
                 continue
+            if lib == "gaitbo-det" and (prob == "lqr" or prob.endswith("_noisy")):
+                continue  # the deterministic setting is for noise-free objectives only
             for s in seeds:
                 if (lib, prob, s, n_iter) not in done:
                     todo.append((lib, prob, s))

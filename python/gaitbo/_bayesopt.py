@@ -146,6 +146,12 @@ class BayesOpt:
     lbfgs_starts : int
         How many of the best DIRECT points L-BFGS-B refines (default 5; the best observed
         point is always refined too).
+    min_noise_variance : float
+        Lower bound of the model's noise variance, in standardized output units (the
+        transformed observations have variance 1). Default 1e-6: a noise floor of 0.1 % of
+        the output's standard deviation, right for measured objectives. For a deterministic
+        objective (an analytic function, a noise-free simulation) ``1e-14`` lets the model
+        interpolate and the search refine the optimum to many more digits (BENCHMARKS.md).
     """
 
     def __init__(
@@ -170,6 +176,7 @@ class BayesOpt:
         output_transform: str = "log-tail",
         direct_evals_per_dim: int = 250,
         lbfgs_starts: int = 5,
+        min_noise_variance: float = 1e-6,
     ) -> None:
         self.bounds = _check_bounds(bounds)
         d = self.bounds.shape[0]
@@ -234,6 +241,16 @@ class BayesOpt:
                 raise ValueError(f"{name}: need an integer >= 1, got {v!r}")
         self.direct_evals_per_dim = int(direct_evals_per_dim)
         self.lbfgs_starts = int(lbfgs_starts)
+        if not (
+            isinstance(min_noise_variance, (int, float, np.floating))
+            and not isinstance(min_noise_variance, bool)
+            and 0.0 < float(min_noise_variance) < 100.0
+        ):
+            raise ValueError(
+                f"min_noise_variance: need a number with 0 < value < 100, "
+                f"got {min_noise_variance!r}"
+            )
+        self.min_noise_variance = float(min_noise_variance)
         if names is None:
             names = [f"x{i}" for i in range(d)]
         names = [str(n) for n in names]
@@ -257,6 +274,7 @@ class BayesOpt:
             output_transform=self.output_transform,
             direct_evals_per_dim=self.direct_evals_per_dim,
             lbfgs_starts=self.lbfgs_starts,
+            min_noise_variance=self.min_noise_variance,
         )
         # Trials: id -> dict(x, source, status, y, ...). Pending ones wait for their tell.
         self._trials: dict[int, dict[str, Any]] = {}
@@ -309,6 +327,7 @@ class BayesOpt:
             "output_transform": self.output_transform,
             "direct_evals_per_dim": self.direct_evals_per_dim,
             "lbfgs_starts": self.lbfgs_starts,
+            "min_noise_variance": self.min_noise_variance,
         }
 
     def _header(self) -> dict[str, Any]:
@@ -637,6 +656,7 @@ def minimize(
     output_transform: str = "log-tail",
     direct_evals_per_dim: int = 250,
     lbfgs_starts: int = 5,
+    min_noise_variance: float = 1e-6,
     batch_size: int = 1,
     executor: Any = None,
     timeout: float | None = None,
@@ -695,6 +715,7 @@ def minimize(
             output_transform=output_transform,
             direct_evals_per_dim=direct_evals_per_dim,
             lbfgs_starts=lbfgs_starts,
+            min_noise_variance=min_noise_variance,
         )
     if batch_size > 1 or executor is not None or timeout is not None:
         return _parallel.minimize_parallel(

@@ -211,11 +211,14 @@ class Optimizer:
         refit_every: int = 1,
         restarts: int = 4,
         full_refit_every: int = 5,
+        refit_growth: float = 0.0,
+        warm_refit_max_iter: int = 0,
         kappa_scale: float | None = None,
         output_transform: str = "log-tail",
         direct_evals_per_dim: int = 250,
         lbfgs_starts: int = 5,
         prior: bool = True,
+        min_noise_variance: float = 1e-6,
     ) -> None: ...
     @property
     def dim(self) -> int: ...

@@ -23,7 +23,8 @@ use crate::design::Design;
 use crate::direct::{self, DirectOptions, SelectionRule};
 use crate::error::{Error, Result};
 use crate::gp::{
-    BatchWorkspace, FitOptions, GaussianProcess, HyperPrior, Hyperparameters, MeanFunction,
+    BatchWorkspace, FitOptions, GaussianProcess, HyperBounds, HyperPrior, Hyperparameters,
+    MeanFunction,
 };
 use crate::kernel::KernelKind;
 use crate::lbfgs::{self, LbfgsOptions};
@@ -36,6 +37,9 @@ use rayon::prelude::*;
 /// (BENCHMARKS.md, "Refit schedule"): the same regret as refitting at every step, at a third
 /// of the median cost per iteration over a 200-evaluation run.
 pub const DEFAULT_REFIT_GROWTH: f64 = 0.05;
+
+/// Default [`OptimizerConfig::min_noise_variance`]: 1e-6 in standardized output units.
+pub const DEFAULT_MIN_NOISE_VARIANCE: f64 = 1e-6;
 
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
@@ -101,6 +105,13 @@ pub struct OptimizerConfig {
     /// optimum after one new observation, so a few quasi-Newton steps recover nearly all of
     /// the log posterior; full refits (with restarts) always run to convergence.
     pub warm_refit_max_iter: usize,
+    /// Lower bound of the MAP noise variance, in standardized output units (variance of the
+    /// transformed observations = 1; default [`DEFAULT_MIN_NOISE_VARIANCE`] = 1e-6). The
+    /// default keeps a noise floor of 0.1 % of the output's standard deviation, safe for
+    /// measured (noisy) objectives; a deterministic objective (a simulation without noise,
+    /// an analytic function) can use 1e-14 so the model may interpolate and the search
+    /// refine the optimum to many digits (measured in BENCHMARKS.md, "peers").
+    pub min_noise_variance: f64,
     /// Output transform (default [`OutputTransform::LogTail`]).
     pub output_transform: OutputTransform,
     /// Acquisition-optimizer budgets.
@@ -124,6 +135,7 @@ impl OptimizerConfig {
             refit_every: 1,
             refit_growth: DEFAULT_REFIT_GROWTH,
             warm_refit_max_iter: 0,
+            min_noise_variance: DEFAULT_MIN_NOISE_VARIANCE,
             output_transform: OutputTransform::default(),
             inner: InnerOptions::default(),
         }
@@ -161,6 +173,13 @@ impl OptimizerConfig {
         }
         if self.full_refit_every == 0 {
             return Err(Error::invalid("full_refit_every", "must be >= 1, got 0"));
+        }
+        let hi = HyperBounds::default().noise_variance.1;
+        if !(self.min_noise_variance > 0.0 && self.min_noise_variance < hi) {
+            return Err(Error::invalid(
+                "min_noise_variance",
+                format!("must be > 0 and < {hi}, got {}", self.min_noise_variance),
+            ));
         }
         if self.inner.direct_evals_per_dim == 0 {
             return Err(Error::invalid(
@@ -519,6 +538,13 @@ impl Optimizer {
             }
             let opts = FitOptions {
                 prior: self.cfg.prior,
+                bounds: HyperBounds {
+                    noise_variance: (
+                        self.cfg.min_noise_variance,
+                        HyperBounds::default().noise_variance.1,
+                    ),
+                    ..HyperBounds::default()
+                },
                 restarts,
                 lbfgs,
                 seed: Rng::from_stream(self.cfg.seed, STREAM_FIT + n as u64).next_u64(),
@@ -905,6 +931,20 @@ mod tests {
             match Optimizer::new(config(g)) {
                 Err(Error::InvalidArgument { name, .. }) => assert_eq!(name, "refit_growth"),
                 other => panic!("refit_growth = {g}: expected InvalidArgument, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_bad_min_noise_variance() {
+        for v in [0.0, -1e-6, f64::NAN, 100.0, f64::INFINITY] {
+            let mut cfg = config(0.0);
+            cfg.min_noise_variance = v;
+            match Optimizer::new(cfg) {
+                Err(Error::InvalidArgument { name, .. }) => assert_eq!(name, "min_noise_variance"),
+                other => {
+                    panic!("min_noise_variance = {v}: expected InvalidArgument, got {other:?}")
+                }
             }
         }
     }

@@ -59,7 +59,8 @@ impl PyOptimizer {
     #[pyo3(signature = (bounds, *, acquisition="gp-ucb", kappa=None, delta=0.1, n_init=None,
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
         refit_growth=0.05, warm_refit_max_iter=0, kappa_scale=None,
-        output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true))]
+        output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true,
+        min_noise_variance=1e-6))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         bounds: PyReadonlyArray2<'_, f64>,
@@ -80,6 +81,7 @@ impl PyOptimizer {
         direct_evals_per_dim: usize,
         lbfgs_starts: usize,
         prior: bool,
+        min_noise_variance: f64,
     ) -> PyResult<Self> {
         let b = bounds_from(&bounds)?;
         let mut cfg = OptimizerConfig::new(b);
@@ -114,6 +116,7 @@ impl PyOptimizer {
         if !prior {
             cfg.prior = None;
         }
+        cfg.min_noise_variance = min_noise_variance;
         Ok(PyOptimizer {
             inner: Optimizer::new(cfg).map_err(to_py_err)?,
         })
