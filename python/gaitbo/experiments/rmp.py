@@ -74,6 +74,8 @@ def _errors(demo: Any, weights: np.ndarray) -> dict[str, list[float]]:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Run the experiment described by parsed ``args`` (see :func:`add_parser`); returns the
+    summary that is also written to ``<out>/summary.json``."""
     from gaitbo import rmp
 
     t_start = time.perf_counter()
@@ -412,6 +414,7 @@ def _cmd(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m gaitbo.experiments.rmp ...``: the same as ``gaitbo rmp ...``."""
     parser = argparse.ArgumentParser(prog="gaitbo-rmp")
     sub = parser.add_subparsers(dest="command")
     add_parser(sub)
