@@ -186,9 +186,12 @@ def run_gaitbo(p: Problem, seed: int, lqr_settings: bool, deterministic: bool = 
         y = t.observe(x)
         c = time.perf_counter()
         opt.tell(x, y)
+        x_rec = opt.recommend()[0]
         e = time.perf_counter()
+        # Timed with the recommendation: `tell` only stores the value, the next model update
+        # (the MAP refit) happens in whichever call needs the model first, here `recommend`.
         t.overhead.append((b - a) + (e - c))
-        t.regret.append(p.regret(opt.recommend()[0]))  # not timed: not needed every step
+        t.regret.append(p.regret(x_rec))
     return t
 
 
