@@ -479,13 +479,13 @@ def _figures(out: str, groups, problems: list[str], libs: list[str]) -> None:
             if name not in [x.split(" ")[0] for x in labels]:
                 handles.append(h)
                 labels.append(name)
-    fig.legend(handles, labels, loc="lower right", fontsize=9, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9, frameon=False)
     fig.suptitle("Simple regret (noise-free) at each library's recommended point: median, IQR")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1 / nrow, 1, 1))
     fig.savefig(os.path.join(out, "peers_regret.png"), dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    fig, ax = plt.subplots(figsize=(8, 4.0))
     width = 0.8 / max(1, len(libs))
     for j, lib in enumerate(libs):
         xs, ys = [], []
@@ -499,7 +499,10 @@ def _figures(out: str, groups, problems: list[str], libs: list[str]) -> None:
     ax.set_xticks(range(len(problems)))
     ax.set_xticklabels(problems, rotation=45, ha="right", fontsize=7)
     ax.set_ylabel("median overhead per iteration (s)")
-    ax.legend(fontsize=8, ncol=len(libs), frameon=False)
+    ax.set_ylim(1e-3, None)
+    ax.legend(
+        fontsize=8, ncol=len(libs), frameon=False, loc="lower center", bbox_to_anchor=(0.5, 1.0)
+    )
     ax.grid(axis="y", alpha=0.3, lw=0.5)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "peers_overhead.png"), dpi=110)
