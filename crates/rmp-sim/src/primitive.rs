@@ -7,6 +7,7 @@
 //! `(q, q')` is integrated by classical RK4 with `substeps` steps per sample interval.
 
 use crate::{Error, Result};
+use bo_core::error::require_positive;
 use std::f64::consts::PI;
 
 /// Default `alpha_z` of eq. 11 (Ijspeert et al. 2013).
@@ -48,17 +49,6 @@ pub struct Rollout {
     pub qd: Vec<f64>,
     /// `q''(t_k)` from eq. 11.
     pub qdd: Vec<f64>,
-}
-
-fn finite_pos(name: &'static str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            name,
-            format!("must be finite and > 0, got {v}"),
-        ))
-    }
 }
 
 fn finite(name: &'static str, v: f64) -> Result<()> {
@@ -104,12 +94,12 @@ impl Rhythmic {
                 format!("must be finite, got {w}"),
             ));
         }
-        finite_pos("tau", tau)?;
+        require_positive("tau", tau)?;
         finite("g", g)?;
         finite("r", r)?;
-        finite_pos("alpha_z", alpha_z)?;
-        finite_pos("beta_z", beta_z)?;
-        finite_pos("h", h)?;
+        require_positive("alpha_z", alpha_z)?;
+        require_positive("beta_z", beta_z)?;
+        require_positive("h", h)?;
         Ok(Rhythmic {
             weights,
             tau,
@@ -169,7 +159,7 @@ impl Rhythmic {
         finite("q0", q0)?;
         finite("qd0", qd0)?;
         finite("phi0", phi0)?;
-        finite_pos("dt", dt)?;
+        require_positive("dt", dt)?;
         if n_samples == 0 {
             return Err(Error::invalid("n_samples", "must be >= 1, got 0"));
         }
