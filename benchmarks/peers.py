@@ -268,14 +268,12 @@ def run_egobox(p: Problem, seed: int) -> Tracker:
     egor = egx.Egor(p.bounds.tolist(), x_doe=X0, y_doe=y0, seed=seed)
     start = time.perf_counter()
     res = egor.minimize(fun, max_iters=p.n_iter)
-    stop = time.perf_counter()
-    # Overhead of iteration i: from the end of evaluation i-1 to the start of evaluation i.
+    # Overhead of iteration i: from the end of evaluation i-1 (or the start) to the start of
+    # evaluation i, the model fit and infill search that chose the point.
     prev = start
     for a, b in stamps:
         t.overhead.append(a - prev)
         prev = b
-    t.overhead.append(stop - prev)  # egobox's final bookkeeping after the last evaluation
-    t.overhead = t.overhead[: p.n_iter]
     # What the user gets back is res.x_opt; report its regret as the final value.
     if t.regret:
         t.regret[-1] = p.regret(np.asarray(res.x_opt, dtype=float))
@@ -460,7 +458,7 @@ def _figures(out: str, groups, problems: list[str], libs: list[str]) -> None:
             R = np.maximum(R, 1e-12)
             it = np.arange(1, n + 1)
             q25, q50, q75 = np.percentile(R, [25, 50, 75], axis=0)
-            ax.plot(it, q50, color=COLORS[lib], lw=1.4, label=f"{lib} ({len(rs)})")
+            ax.plot(it, q50, color=COLORS[lib], lw=1.4, label=lib)
             ax.fill_between(it, q25, q75, color=COLORS[lib], alpha=0.15, lw=0)
         ax.set_yscale("log")
         ax.set_title(prob, fontsize=9)
@@ -472,14 +470,18 @@ def _figures(out: str, groups, problems: list[str], libs: list[str]) -> None:
         ax.set_xlabel("iteration", fontsize=8)
     for ax in axes[:, 0]:
         ax.set_ylabel("regret at recommendation", fontsize=8)
-    handles, labels = [], []
+    by_lib: dict[str, Any] = {}  # one legend entry per library, from whichever panel has it
     for ax in axes.flat:
         for h, lab in zip(*ax.get_legend_handles_labels()):
-            name = lab.split(" ")[0]
-            if name not in [x.split(" ")[0] for x in labels]:
-                handles.append(h)
-                labels.append(name)
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9, frameon=False)
+            by_lib.setdefault(lab, h)
+    fig.legend(
+        list(by_lib.values()),
+        list(by_lib),
+        loc="lower center",
+        ncol=len(by_lib),
+        fontsize=9,
+        frameon=False,
+    )
     fig.suptitle("Simple regret (noise-free) at each library's recommended point: median, IQR")
     fig.tight_layout(rect=(0, 0.1 / nrow, 1, 1))
     fig.savefig(os.path.join(out, "peers_regret.png"), dpi=110)

@@ -404,13 +404,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn log_tail_is_monotone_and_invertible() {
-        let y = [-3.6, -3.5, -3.0, -2.0, 5.0, 50.0, 400.0, 1e6];
-        let t = FittedTransform::fit(OutputTransform::LogTail, &y).unwrap();
+    /// `t` strictly increasing on `v = -4 + i step`, `i < n`, and `inverse(forward(v)) = v`.
+    fn assert_increasing_and_invertible(t: &FittedTransform, n: usize, step: f64) {
         let mut prev = f64::NEG_INFINITY;
-        for i in 0..2000 {
-            let v = -4.0 + i as f64 * 0.5;
+        for i in 0..n {
+            let v = -4.0 + i as f64 * step;
             let w = t.forward(v);
             assert!(w > prev, "not increasing at {v}");
             prev = w;
@@ -420,6 +418,13 @@ mod tests {
                 "{v} -> {w} -> {back}"
             );
         }
+    }
+
+    #[test]
+    fn log_tail_is_monotone_and_invertible() {
+        let y = [-3.6, -3.5, -3.0, -2.0, 5.0, 50.0, 400.0, 1e6];
+        let t = FittedTransform::fit(OutputTransform::LogTail, &y).unwrap();
+        assert_increasing_and_invertible(&t, 2000, 0.5);
         // The huge values no longer dominate: the transformed range is modest.
         let w_max = t.forward(1e6);
         assert!(w_max < 10.0, "w(1e6) = {w_max}");
@@ -439,18 +444,7 @@ mod tests {
         let d1 = t.forward(-3.5) - t.forward(-3.6);
         let d2 = t.forward(-3.0) - t.forward(-3.1);
         assert!((d1 - d2).abs() < 1e-12);
-        let mut prev = f64::NEG_INFINITY;
-        for i in 0..4000 {
-            let v = -4.0 + i as f64 * 0.7;
-            let w = t.forward(v);
-            assert!(w > prev, "not increasing at {v}");
-            prev = w;
-            let back = t.inverse(w).0;
-            assert!(
-                (back - v).abs() <= 1e-9 * (1.0 + v.abs()),
-                "{v} -> {w} -> {back}"
-            );
-        }
+        assert_increasing_and_invertible(&t, 4000, 0.7);
         // The worst value lands within a few half-spreads (tau = 1.5 + 3.6) above the median:
         // ln(1 + ln(1 + 2398.5 / 5.1)) = 1.967.
         let spread = (t.forward(2400.0) - t.forward(1.5)) / (t.forward(1.5) - t.forward(-3.6));
