@@ -172,3 +172,24 @@ def test_add_parser_registers_the_fox_command(tmp_path):
     # energy without a journal to re-fit is refused, naming the flag
     with pytest.raises(ValueError, match="--criterion energy"):
         args.func(args)
+
+
+def test_variants_benchmark_runs_and_replays_gaitbo_fox(tmp_path):
+    # benchmarks/fox_variants.py's "fox" variant is gaitbo fox's BO: the same gaits as
+    # run_bo for the same seed, so the study's numbers describe the shipped setting.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "fox_variants.py"
+    out = tmp_path / "fv"
+    cmd = [sys.executable, str(script), "--variants", "fox,engine", "--seeds", "1"]
+    cmd += ["--evals", "6", "--assess-runs", "2", "--workers", "1", "--out", str(out)]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=300)
+    rows = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
+    assert sorted(r["name"] for r in rows) == ["engine", "fox"]
+    table = (out / "fox_variants.md").read_text()
+    assert "| fox | 1 |" in table and "| engine | 1 |" in table
+    _, recs = exp.run_bo(evals=6, seed=0)
+    fox_row = next(r for r in rows if r["name"] == "fox")
+    assert fox_row["best_obs"] == max(r["speed"] for r in recs)

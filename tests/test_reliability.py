@@ -324,8 +324,10 @@ def test_torn_last_line_is_reported_skipped_and_redone(tmp_path, capsys):
     path.write_bytes(raw[: raw.rfind(b"\n", 0, len(raw) - 1) + 25])  # power cut mid-line
     c = read_journal(path)
     assert c.torn_bytes > 0 and c.warnings and len(c.finished) == 6
-    res = minimize(f, f.bounds, n_evals=9, n_init=4, seed=5, journal=path)
-    assert "torn" in capsys.readouterr().out
+    with pytest.warns(RuntimeWarning, match="torn"):
+        res = minimize(f, f.bounds, n_evals=9, n_init=4, seed=5, journal=path)
+    # Reported as a warning (stderr), never on stdout, which `gaitbo suggest` prints to.
+    assert capsys.readouterr().out == ""
     np.testing.assert_allclose(res.x_iters, full.x_iters, rtol=0, atol=1e-9)
     assert (tmp_path / "j.jsonl.torn").exists()
     assert len(read_journal(path).finished) == 9

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -78,6 +79,35 @@ def _check_x(x: Any, d: int, bounds: np.ndarray, name: str = "x") -> np.ndarray:
     if np.any(arr < bounds[:, 0]) or np.any(arr > bounds[:, 1]):
         raise ValueError(f"{name}: {arr.tolist()} lies outside bounds {bounds.tolist()}")
     return arr
+
+
+LENGTHSCALE_PRIORS = ("dim-scaled",)
+
+
+def _check_lengthscale_prior(value: Any) -> str | list[float] | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return _check_choice("lengthscale_prior", value, LENGTHSCALE_PRIORS)
+    try:
+        pair = [float(v) for v in value]
+    except (TypeError, ValueError):
+        pair = []
+    if len(pair) != 2 or not all(math.isfinite(v) and v > 0 for v in pair):
+        raise ValueError(
+            f"lengthscale_prior: need None, 'dim-scaled' or (median > 0, log_std > 0), "
+            f"got {value!r}"
+        )
+    return pair
+
+
+def _lengthscale_prior_pair(value: str | list[float] | None, d: int) -> tuple[float, float] | None:
+    """(median, log std) of the length-scale prior for the core, or None (its default)."""
+    if value is None:
+        return None
+    if value == "dim-scaled":
+        return (math.exp(math.sqrt(2.0) + 0.5 * math.log(d)), math.sqrt(3.0))
+    return (float(value[0]), float(value[1]))
 
 
 class BayesOpt:
@@ -153,6 +183,13 @@ class BayesOpt:
         the output's standard deviation, right for measured objectives. For a deterministic
         objective (an analytic function, a noise-free simulation) ``1e-14`` lets the model
         interpolate and the search refine the optimum to many more digits (BENCHMARKS.md).
+    lengthscale_prior : {None, "dim-scaled"} or (median, log_std)
+        Log-normal prior of the MAP fit on every length-scale, in unit-cube units (the box's
+        side is 1). ``None``: the engine's default, median 0.5 and log std 1.
+        ``"dim-scaled"``: median ``exp(sqrt(2) + log(d) / 2)`` and log std ``sqrt(3)``
+        (Hvarfner, Hellsten & Nardi, "Vanilla Bayesian optimization performs great in high
+        dimensions", ICML 2024): smoother models, and less of the search spent at the box's
+        corners, as ``d`` grows. A pair gives the median and log std directly.
     """
 
     def __init__(
@@ -178,6 +215,7 @@ class BayesOpt:
         direct_evals_per_dim: int = 250,
         lbfgs_starts: int = 5,
         min_noise_variance: float = 1e-6,
+        lengthscale_prior: str | Sequence[float] | None = None,
     ) -> None:
         self.bounds = _check_bounds(bounds)
         d = self.bounds.shape[0]
@@ -252,6 +290,7 @@ class BayesOpt:
                 f"got {min_noise_variance!r}"
             )
         self.min_noise_variance = float(min_noise_variance)
+        self.lengthscale_prior = _check_lengthscale_prior(lengthscale_prior)
         if names is None:
             names = [f"x{i}" for i in range(d)]
         names = [str(n) for n in names]
@@ -276,6 +315,7 @@ class BayesOpt:
             direct_evals_per_dim=self.direct_evals_per_dim,
             lbfgs_starts=self.lbfgs_starts,
             min_noise_variance=self.min_noise_variance,
+            lengthscale_prior=_lengthscale_prior_pair(self.lengthscale_prior, d),
         )
         # Trials: id -> dict(x, source, status, y, ...). Pending ones wait for their tell.
         self._trials: dict[int, dict[str, Any]] = {}
@@ -329,6 +369,7 @@ class BayesOpt:
             "direct_evals_per_dim": self.direct_evals_per_dim,
             "lbfgs_starts": self.lbfgs_starts,
             "min_noise_variance": self.min_noise_variance,
+            "lengthscale_prior": self.lengthscale_prior,
         }
 
     def _header(self) -> dict[str, Any]:
@@ -360,8 +401,9 @@ class BayesOpt:
 
     def _replay(self, path: str) -> None:
         contents = read_journal(path)
+        # A warning, not a print: stdout may be a machine-read channel (`gaitbo suggest`).
         for w in contents.warnings:
-            print(f"gaitbo: warning: {w}")
+            warnings.warn(f"gaitbo: {w}", RuntimeWarning, stacklevel=3)
         space = contents.header.get("space", {})
         jb = np.asarray(space.get("bounds"), dtype=float)
         if jb.shape != self.bounds.shape or not np.allclose(jb, self.bounds, rtol=0, atol=0):
@@ -658,6 +700,7 @@ def minimize(
     direct_evals_per_dim: int = 250,
     lbfgs_starts: int = 5,
     min_noise_variance: float = 1e-6,
+    lengthscale_prior: str | Sequence[float] | None = None,
     batch_size: int = 1,
     executor: Any = None,
     timeout: float | None = None,
@@ -717,6 +760,7 @@ def minimize(
             direct_evals_per_dim=direct_evals_per_dim,
             lbfgs_starts=lbfgs_starts,
             min_noise_variance=min_noise_variance,
+            lengthscale_prior=lengthscale_prior,
         )
     if batch_size > 1 or executor is not None or timeout is not None:
         return _parallel.minimize_parallel(

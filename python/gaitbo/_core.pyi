@@ -219,6 +219,7 @@ class Optimizer:
         lbfgs_starts: int = 5,
         prior: bool = True,
         min_noise_variance: float = 1e-6,
+        lengthscale_prior: tuple[float, float] | None = None,
     ) -> None: ...
     @property
     def dim(self) -> int: ...

@@ -2,6 +2,7 @@
 
 use crate::convert::to_py_err;
 use bo_core::design::Design;
+use bo_core::gp::LogNormalPrior;
 use bo_core::kernel::KernelKind;
 use bo_core::optimizer::{Optimizer, OptimizerConfig, OptimizerState};
 use bo_core::transform::OutputTransform;
@@ -60,7 +61,7 @@ impl PyOptimizer {
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
         refit_growth=0.0, warm_refit_max_iter=0, kappa_scale=None,
         output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true,
-        min_noise_variance=1e-6))]
+        min_noise_variance=1e-6, lengthscale_prior=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         bounds: PyReadonlyArray2<'_, f64>,
@@ -82,6 +83,7 @@ impl PyOptimizer {
         lbfgs_starts: usize,
         prior: bool,
         min_noise_variance: f64,
+        lengthscale_prior: Option<(f64, f64)>,
     ) -> PyResult<Self> {
         let b = bounds_from(&bounds)?;
         let mut cfg = OptimizerConfig::new(b);
@@ -113,6 +115,15 @@ impl PyOptimizer {
         cfg.output_transform = OutputTransform::from_name(output_transform).map_err(to_py_err)?;
         cfg.inner.direct_evals_per_dim = direct_evals_per_dim;
         cfg.inner.lbfgs_starts = lbfgs_starts;
+        if let (Some((median, log_std)), Some(p)) = (lengthscale_prior, cfg.prior.as_mut()) {
+            if !(median.is_finite() && median > 0.0 && log_std.is_finite() && log_std > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "invalid `lengthscale_prior`: need (median > 0, log_std > 0), both finite, \
+                     got ({median}, {log_std})"
+                )));
+            }
+            p.lengthscale = LogNormalPrior::with_median(median, log_std);
+        }
         if !prior {
             cfg.prior = None;
         }

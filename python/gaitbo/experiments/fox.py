@@ -38,6 +38,8 @@ __all__ = [
     "CHECK_SEED",
     "CRITERIA",
     "KAPPA_SCALE",
+    "DIRECT_EVALS_PER_DIM",
+    "LBFGS_STARTS",
     "add_parser",
     "check_gait",
     "criterion_value",
@@ -72,6 +74,17 @@ KAPPA_SCALE = 0.3
 """GP-UCB's ``nu`` for Fox (the engine's default is 0.1). Fox's objective is a plateau: about
 98% of the box falls at once (speed ~0.02 m/s). With 0.1, 4 of 10 seeds never found a walking
 gait in 100 evaluations; with 0.3, 9 of 10 did (docs/fox.md, "Exploration")."""
+
+DIRECT_EVALS_PER_DIM = 500
+"""DIRECT budget of each acquisition search for Fox, per dimension (the engine's default is
+250). A trial costs 36 s of simulated walking (minutes on a robot), so a more thorough search
+of the acquisition is cheap: measured over 100 seeds, 500 (with :data:`LBFGS_STARTS` = 10)
+raised the median assessed speed of the recommended gait from 0.485 to 0.494 m/s (mean 0.454
+to 0.464) and cut the seeds without any walking gait from 11 to 6 (docs/fox.md,
+"Exploration")."""
+
+LBFGS_STARTS = 10
+"""L-BFGS-B refinements of the best DIRECT points per acquisition search (engine: 5)."""
 
 _EVAL_STRIDE = 1_000_003  # seeds of evaluation k of run s: s * stride + k (k < stride)
 
@@ -187,6 +200,8 @@ def run_bo(
     kappa: float | None = None,
     kappa_scale: float | None = KAPPA_SCALE,
     kernel: str = "se_ard",
+    direct_evals_per_dim: int = DIRECT_EVALS_PER_DIM,
+    lbfgs_starts: int = LBFGS_STARTS,
     criterion: str = "speed",
     journal: str | os.PathLike[str] | None = None,
     options: dict[str, Any] | None = None,
@@ -221,6 +236,8 @@ def run_bo(
             kappa=kappa,
             kappa_scale=kappa_scale,
             kernel=kernel,
+            direct_evals_per_dim=direct_evals_per_dim,
+            lbfgs_starts=lbfgs_starts,
             n_init=n_init,
             seed=seed,
             journal=journal,
@@ -427,6 +444,18 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--kappa-scale", type=float, default=KAPPA_SCALE, help=f"GP-UCB nu ({KAPPA_SCALE})"
     )
+    p.add_argument(
+        "--direct-evals-per-dim",
+        type=int,
+        default=DIRECT_EVALS_PER_DIM,
+        help=f"DIRECT budget of the acquisition search per dimension ({DIRECT_EVALS_PER_DIM})",
+    )
+    p.add_argument(
+        "--lbfgs-starts",
+        type=int,
+        default=LBFGS_STARTS,
+        help=f"L-BFGS-B refinements per acquisition search ({LBFGS_STARTS})",
+    )
     p.add_argument("--resume", action="store_true", help="continue the journal in --out")
     p.add_argument("--out", type=Path, default=Path("results/fox"), help="(results/fox/)")
     p.add_argument(
@@ -520,6 +549,8 @@ def run(args: argparse.Namespace) -> int:
         acquisition=args.acquisition,
         kappa=args.kappa,
         kappa_scale=args.kappa_scale,
+        direct_evals_per_dim=args.direct_evals_per_dim,
+        lbfgs_starts=args.lbfgs_starts,
         criterion=args.criterion,
         journal=journal,
         progress=lambda s: print(s, flush=True),
@@ -581,6 +612,8 @@ def run(args: argparse.Namespace) -> int:
             "acquisition": opt.acquisition,
             "kappa": opt.kappa,
             "kappa_scale": opt.kappa_scale,
+            "direct_evals_per_dim": opt.direct_evals_per_dim,
+            "lbfgs_starts": opt.lbfgs_starts,
             "criterion": args.criterion,
             "quick": bool(args.quick),
             "check_duration_s": check_duration,

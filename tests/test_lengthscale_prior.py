@@ -1,0 +1,68 @@
+"""``lengthscale_prior``: the log-normal MAP prior on the length-scales (unit-cube units)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from gaitbo import BayesOpt, minimize
+from gaitbo._bayesopt import _lengthscale_prior_pair
+
+
+def _smooth(x):
+    x = np.asarray(x, float)
+    return float(np.sin(3.0 * x[0]) + 0.5 * np.cos(2.0 * x[1]))
+
+
+def _fit(lengthscale_prior, n=15, seed=3):
+    opt = BayesOpt([(0.0, 2.0)] * 2, n_init=n, seed=seed, lengthscale_prior=lengthscale_prior)
+    for _ in range(n):
+        x = opt.ask()
+        opt.tell(x, _smooth(x))
+    return opt
+
+
+@pytest.mark.parametrize(
+    "bad", ["wide", (0.0, 1.0), (0.5,), (0.5, -1.0), (math.nan, 1.0), (0.5, math.inf), 3.0]
+)
+def test_bad_lengthscale_prior_names_the_argument(bad):
+    with pytest.raises(ValueError, match="lengthscale_prior"):
+        BayesOpt([(0.0, 1.0)], seed=0, lengthscale_prior=bad)
+    with pytest.raises(ValueError, match="lengthscale_prior"):
+        minimize(_smooth, [(0.0, 1.0)] * 2, n_evals=3, seed=0, lengthscale_prior=bad)
+
+
+def test_a_tight_prior_pins_the_map_lengthscales():
+    # A prior of log std 0.01 around 0.05 (box units) dominates the likelihood of 15 points:
+    # the MAP length-scales sit at its median, far from what the data alone choose.
+    free = _fit(None).model.hyperparameters["lengthscales"]
+    pinned = _fit((0.05, 0.01)).model.hyperparameters["lengthscales"]
+    np.testing.assert_allclose(pinned, 0.05, rtol=0.05)
+    assert np.all(free > 0.2), free
+
+
+def test_dim_scaled_is_hvarfner_et_al():
+    # Hvarfner, Hellsten & Nardi (ICML 2024): log l ~ N(sqrt(2) + log(d)/2, 3), by hand for
+    # d = 1, 8, 20: exp(1.41421) = 4.1133, exp(2.45393) = 11.6334, exp(2.91208) = 18.3956.
+    for d, median in [(1, 4.1133), (8, 11.6334), (20, 18.3956)]:
+        m, s = _lengthscale_prior_pair("dim-scaled", d)
+        assert m == pytest.approx(median, rel=1e-4) and s == pytest.approx(1.7320508)
+    # and it reaches the fit: longer length-scales than the default prior on the same data
+    wide = _fit("dim-scaled").model.hyperparameters["lengthscales"]
+    default = _fit(None).model.hyperparameters["lengthscales"]
+    assert np.all(wide >= default), (wide, default)
+
+
+def test_prior_is_recorded_in_the_journal_and_resumed(tmp_path):
+    path = tmp_path / "j.jsonl"
+    straight = BayesOpt([(0.0, 2.0)] * 2, n_init=2, seed=1, lengthscale_prior=(0.3, 0.5))
+    opt = BayesOpt([(0.0, 2.0)] * 2, n_init=2, seed=1, journal=path, lengthscale_prior=(0.3, 0.5))
+    for _ in range(4):
+        x = opt.ask()
+        opt.tell(x, _smooth(x))
+        xs = straight.ask()
+        straight.tell(xs, _smooth(xs))
+    again = BayesOpt.resume(path)
+    assert again.lengthscale_prior == [0.3, 0.5]
+    np.testing.assert_array_equal(again.ask(), straight.ask())
