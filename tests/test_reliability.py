@@ -241,6 +241,51 @@ def test_rust_panic_becomes_runtime_error():
     assert _as_exception(plain) is plain
 
 
+PanicException = type("PanicException", (BaseException,), {})  # as pyo3_runtime's
+
+
+class _Panics:
+    """Stands in for a Rust object or module: every method call panics."""
+
+    dim = 1
+
+    def __getattr__(self, name):
+        def method(*args, **kwargs):
+            raise PanicException(f"{name}: index out of bounds")
+
+        return method
+
+
+def test_every_rust_entry_point_turns_a_panic_into_runtime_error(monkeypatch):
+    import gaitbo._direct
+    import gaitbo._lbfgs
+    from gaitbo import direct, fox, lbfgs
+    from gaitbo.problems import StochasticLQR
+
+    opt = BayesOpt([(0.0, 1.0)], seed=0)
+    object.__setattr__(opt._core, "_target", _Panics())
+    gp = GaussianProcess(optimize=False).fit([[0.0], [1.0]], [0.0, 1.0])
+    object.__setattr__(gp._model, "_target", _Panics())
+    lqr = StochasticLQR(seed=0)
+    object.__setattr__(lqr._core, "_target", _Panics())
+    monkeypatch.setattr(gaitbo._direct._core, "direct", _Panics().direct)
+    monkeypatch.setattr(gaitbo._lbfgs._core, "lbfgs_minimize", _Panics().lbfgs_minimize)
+    monkeypatch.setattr(fox._core, "_target", _Panics())
+    calls = {
+        "BayesOpt.tell": lambda: opt.tell([0.5], 1.0),
+        "BayesOpt.predict": lambda: opt.predict([[0.5]]),
+        "GaussianProcess.predict": lambda: gp.predict([[0.5]]),
+        "direct": lambda: direct(_quad, [(0.0, 1.0)], max_evals=10),
+        "lbfgs": lambda: lbfgs(_quad, [0.5], bounds=[(0.0, 1.0)]),
+        "fox.simulate": lambda: fox.simulate(fox.HAND_TUNED, seed=0),
+        "StochasticLQR": lambda: lqr(np.zeros(lqr.dim)),
+    }
+    for what, call in calls.items():
+        with pytest.raises(RuntimeError, match="Rust core \\(panic\\)") as info:
+            call()
+        assert isinstance(info.value.__cause__, PanicException), what
+
+
 # ---------------------------------------------------------------------- Ctrl-C
 _SIGINT_SCRIPT = textwrap.dedent(
     """

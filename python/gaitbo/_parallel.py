@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gaitbo._errors import as_exception
+
 if TYPE_CHECKING:  # pragma: no cover
     from gaitbo._bayesopt import BayesOpt
     from gaitbo._result import OptimizeResult
@@ -67,14 +69,7 @@ class _BackgroundCall:
         return self._result
 
 
-def _as_exception(exc: BaseException) -> BaseException:
-    """A Rust panic reaches Python as ``pyo3_runtime.PanicException`` (a ``BaseException``,
-    so ``except Exception`` misses it); turn it into a ``RuntimeError`` that names it."""
-    if type(exc).__name__ == "PanicException":
-        err = RuntimeError(f"internal error in gaitbo's Rust core (panic): {exc}")
-        err.__cause__ = exc
-        return err
-    return exc
+_as_exception = as_exception  # (the name the tests and older code use)
 
 
 def _ask_key(opt: BayesOpt, pending: np.ndarray) -> tuple[int, int, bytes]:

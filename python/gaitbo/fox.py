@@ -43,7 +43,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from gaitbo import _core
+from gaitbo import _core as _raw_core
+from gaitbo._errors import Guarded
+
+_core = Guarded(_raw_core)  # a Rust panic surfaces as RuntimeError (gaitbo._errors)
 
 __all__ = [
     "BOUNDS",
