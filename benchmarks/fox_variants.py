@@ -153,6 +153,8 @@ VARIANTS: dict[str, dict] = {
     "ls_1.0": ENGINE | {"lengthscale_prior": (1.0, 1.0)},
     "ls_0.2_then_default": ENGINE
     | {"lengthscale_prior": (0.2, 1.0), "strategy": lambda: Switch(None)},
+    "fox_nu0.2": {"direct_evals_per_dim": 500, "lbfgs_starts": 10, "kappa_scale": 0.2},
+    "fox_nu0.4": {"direct_evals_per_dim": 500, "lbfgs_starts": 10, "kappa_scale": 0.4},
     "fox_ls_0.3_narrow": {
         "direct_evals_per_dim": 500,
         "lbfgs_starts": 10,
