@@ -257,8 +257,7 @@ class _Panics:
 
 
 def test_every_rust_entry_point_turns_a_panic_into_runtime_error(monkeypatch):
-    import gaitbo._direct
-    import gaitbo._lbfgs
+    import gaitbo._core
     from gaitbo import direct, fox, lbfgs
     from gaitbo.problems import StochasticLQR
 
@@ -268,9 +267,10 @@ def test_every_rust_entry_point_turns_a_panic_into_runtime_error(monkeypatch):
     object.__setattr__(gp._model, "_target", _Panics())
     lqr = StochasticLQR(seed=0)
     object.__setattr__(lqr._core, "_target", _Panics())
-    monkeypatch.setattr(gaitbo._direct._core, "direct", _Panics().direct)
-    monkeypatch.setattr(gaitbo._lbfgs._core, "lbfgs_minimize", _Panics().lbfgs_minimize)
-    monkeypatch.setattr(fox._core, "_target", _Panics())
+    # Functions of the extension module itself: the package's guarded view looks them up at
+    # every call.
+    for name in ("direct", "lbfgs_minimize", "fox_simulate"):
+        monkeypatch.setattr(gaitbo._core, name, getattr(_Panics(), name))
     calls = {
         "BayesOpt.tell": lambda: opt.tell([0.5], 1.0),
         "BayesOpt.predict": lambda: opt.predict([[0.5]]),

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo import _core, _parallel
-from gaitbo._errors import Guarded
+from gaitbo import _parallel
+from gaitbo._errors import core as _core
 from gaitbo._result import OptimizeResult
 from gaitbo.journal import Journal, read_journal
 
@@ -299,26 +299,24 @@ class BayesOpt:
             raise ValueError(f"names: need {d} names (one per dimension), got {len(names)}")
         self.names = names
 
-        self._core = Guarded(
-            _core.Optimizer(
-                self.bounds,
-                acquisition=self.acquisition,
-                kappa=self.kappa,
-                delta=self.delta,
-                n_init=self.n_init,
-                init=self.init,
-                seed=self.seed,
-                kernel=self.kernel,
-                refit_every=self.refit_every,
-                refit_growth=self.refit_growth,
-                warm_refit_max_iter=self.warm_refit_max_iter,
-                kappa_scale=self.kappa_scale,
-                output_transform=self.output_transform,
-                direct_evals_per_dim=self.direct_evals_per_dim,
-                lbfgs_starts=self.lbfgs_starts,
-                min_noise_variance=self.min_noise_variance,
-                lengthscale_prior=_lengthscale_prior_pair(self.lengthscale_prior, d),
-            )
+        self._core = _core.Optimizer(
+            self.bounds,
+            acquisition=self.acquisition,
+            kappa=self.kappa,
+            delta=self.delta,
+            n_init=self.n_init,
+            init=self.init,
+            seed=self.seed,
+            kernel=self.kernel,
+            refit_every=self.refit_every,
+            refit_growth=self.refit_growth,
+            warm_refit_max_iter=self.warm_refit_max_iter,
+            kappa_scale=self.kappa_scale,
+            output_transform=self.output_transform,
+            direct_evals_per_dim=self.direct_evals_per_dim,
+            lbfgs_starts=self.lbfgs_starts,
+            min_noise_variance=self.min_noise_variance,
+            lengthscale_prior=_lengthscale_prior_pair(self.lengthscale_prior, d),
         )
         # Trials: id -> dict(x, source, status, y, ...). Pending ones wait for their tell.
         self._trials: dict[int, dict[str, Any]] = {}

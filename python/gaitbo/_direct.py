@@ -7,7 +7,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from gaitbo import _core, _errors
+from gaitbo._errors import core as _core
 from gaitbo._result import OptimizeResult
 
 __all__ = ["direct"]
@@ -96,8 +96,7 @@ def direct(
         ``x``, ``fun``, ``nfev``, ``nit``, ``status`` (the termination reason),
         ``success`` (a convergence criterion was met) and ``message``.
     """
-    res = _errors.call(
-        _core.direct,
+    res = _core.direct(
         fun,
         _as_bounds(bounds),
         max_evals=None if max_evals is None else _as_int("max_evals", max_evals),

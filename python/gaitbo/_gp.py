@@ -22,8 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo import _core
-from gaitbo._errors import Guarded
+from gaitbo._errors import core as _core
 
 __all__ = ["GaussianProcess", "default_bounds", "default_prior"]
 
@@ -247,7 +246,7 @@ class GaussianProcess:
             ls = np.clip(ls, *bounds[0])
             sf2 = float(np.clip(sf2, *bounds[1]))
             sw2 = float(np.clip(sw2, *bounds[2]))
-        model = Guarded(_core.GpModel(X, y, self.kernel, ls, sf2, sw2, mean_kind, mean_value))
+        model = _core.GpModel(X, y, self.kernel, ls, sf2, sw2, mean_kind, mean_value)
         if self.optimize:
             self.fit_report_ = model.optimize(prior, bounds, int(self.restarts), int(self.seed))
         else:

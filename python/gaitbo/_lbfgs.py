@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo import _core, _errors
+from gaitbo._errors import core as _core
 from gaitbo._result import OptimizeResult
 
 __all__ = ["lbfgs"]
@@ -160,9 +160,7 @@ def lbfgs(
         def wrapped(z: np.ndarray) -> float:  # type: ignore[misc]
             return _scalar(fun(z))
 
-    raw = _errors.call(
-        _core.lbfgs_minimize, wrapped, x, bool(jac), pairs, m, gtol, ftol, max_iter, max_fev
-    )
+    raw = _core.lbfgs_minimize(wrapped, x, bool(jac), pairs, m, gtol, ftol, max_iter, max_fev)
     return OptimizeResult(raw)
 
 

@@ -21,8 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo import _core
-from gaitbo._errors import Guarded
+from gaitbo._errors import core as _core
 
 __all__ = ["StochasticLQR"]
 
@@ -97,16 +96,14 @@ class StochasticLQR:
             raise ValueError(f"invalid `horizon`: must be an integer, got {horizon!r}") from None
         if horizon < 1:
             raise ValueError(f"invalid `horizon`: must be at least 1, got {horizon}")
-        self._core = Guarded(
-            _core.StochasticLqr(
-                _matrix("A", A),
-                _matrix("B", B),
-                _matrix("Q", Q),
-                _matrix("R", R),
-                _matrix("W", W),
-                horizon,
-                _matrix("bounds", bounds),
-            )
+        self._core = _core.StochasticLqr(
+            _matrix("A", A),
+            _matrix("B", B),
+            _matrix("Q", Q),
+            _matrix("R", R),
+            _matrix("W", W),
+            horizon,
+            _matrix("bounds", bounds),
         )
         self._seed = _seed("seed", seed)
         self._calls = 0

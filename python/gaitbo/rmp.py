@@ -18,10 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo import _core as _raw_core
-from gaitbo._errors import Guarded
-
-_core = Guarded(_raw_core)  # a Rust panic surfaces as RuntimeError (gaitbo._errors)
+from gaitbo._errors import core as _core
 
 __all__ = [
     "CHANNELS",

@@ -115,13 +115,8 @@ impl PyOptimizer {
         cfg.output_transform = OutputTransform::from_name(output_transform).map_err(to_py_err)?;
         cfg.inner.direct_evals_per_dim = direct_evals_per_dim;
         cfg.inner.lbfgs_starts = lbfgs_starts;
+        // Out-of-range values (median <= 0, log_std <= 0) fail the config's prior validation.
         if let (Some((median, log_std)), Some(p)) = (lengthscale_prior, cfg.prior.as_mut()) {
-            if !(median.is_finite() && median > 0.0 && log_std.is_finite() && log_std > 0.0) {
-                return Err(PyValueError::new_err(format!(
-                    "invalid `lengthscale_prior`: need (median > 0, log_std > 0), both finite, \
-                     got ({median}, {log_std})"
-                )));
-            }
             p.lengthscale = LogNormalPrior::with_median(median, log_std);
         }
         if !prior {
