@@ -26,21 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-ASSESS_SEED = 2_000_000_011  # seeds of the assessment runs: disjoint from every optimization
-
 
 def assess(x, n_runs: int) -> dict:
-    from gaitbo import fox
-    from gaitbo.experiments.fox import check_gait
+    from gaitbo.experiments.fox import ASSESS_SEED, check_gait
 
-    runs = fox.simulate_batch(
-        np.repeat(np.asarray(x, float)[None], n_runs, 0),
-        [ASSESS_SEED + i for i in range(n_runs)],
-    )
+    runs = check_gait(x, duration=12.0, n_seeds=n_runs, base_seed=ASSESS_SEED)
     walk = check_gait(x, duration=120.0, n_seeds=5)
     return {
-        "speed": float(np.mean([r.mean_velocity for r in runs])),
-        "falls_12s": int(sum(r.fell for r in runs)),
+        "speed": runs["mean_speed"],
+        "falls_12s": runs["falls"],
         "walk_2min_speed": walk["mean_speed"],
         "walk_2min_falls": walk["falls"],
     }

@@ -41,18 +41,13 @@ CHANGES = {
     "floor": {"friction": 0.35},
 }
 METHODS = ("scratch", "old data", "old model", "old data + model")
-ASSESS_SEED = 2_000_000_011
 
 
 def assess(x, options, n_runs=20) -> float:
-    from gaitbo import fox
+    from gaitbo.experiments.fox import ASSESS_SEED, check_gait
 
-    runs = fox.simulate_batch(
-        np.repeat(np.asarray(x, float)[None], n_runs, 0),
-        [ASSESS_SEED + i for i in range(n_runs)],
-        **options,
-    )
-    return float(np.mean([r.mean_velocity for r in runs]))
+    walk = check_gait(x, duration=12.0, n_seeds=n_runs, options=options, base_seed=ASSESS_SEED)
+    return walk["mean_speed"]
 
 
 def one_seed(seed: int, change: str, source_evals: int, evals: int) -> dict:

@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 
-ASSESS_SEED = 2_000_000_011  # as benchmarks/fox_bo_vs_random.py: disjoint from optimizations
 WALK = 0.1  # m/s
 
 
@@ -164,13 +163,10 @@ VARIANTS: dict[str, dict] = {
 
 
 def assess(x, n_runs: int) -> tuple[float, int]:
-    from gaitbo import fox
+    from gaitbo.experiments.fox import ASSESS_SEED, check_gait
 
-    runs = fox.simulate_batch(
-        np.repeat(np.asarray(x, float)[None], n_runs, 0),
-        [ASSESS_SEED + i for i in range(n_runs)],
-    )
-    return float(np.mean([r.mean_velocity for r in runs])), int(sum(r.fell for r in runs))
+    runs = check_gait(x, duration=12.0, n_seeds=n_runs, base_seed=ASSESS_SEED)
+    return runs["mean_speed"], runs["falls"]
 
 
 def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:

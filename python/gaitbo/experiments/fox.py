@@ -36,6 +36,7 @@ __all__ = [
     "BASELINES",
     "WALK_SPEED",
     "CHECK_SEED",
+    "ASSESS_SEED",
     "CRITERIA",
     "KAPPA_SCALE",
     "DIRECT_EVALS_PER_DIM",
@@ -69,6 +70,11 @@ BASELINES = ("none", "random", "grid", "hand", "all")
 
 CHECK_SEED = 1_000_000_007
 """Base seed of the long verification walks (disjoint from every optimization's seeds)."""
+
+ASSESS_SEED = 2_000_000_011
+"""Base seed of the benchmarks' assessment runs, ``check_gait(x, duration=12.0, n_seeds=n,
+base_seed=ASSESS_SEED)``: fresh noise, disjoint from every optimization's seeds and from
+:data:`CHECK_SEED`."""
 
 KAPPA_SCALE = 0.3
 """GP-UCB's ``nu`` for Fox (the engine's default is 0.1). Fox's objective is a plateau: about
