@@ -476,6 +476,10 @@ def class_members(cls: type) -> list[tuple[str, Any]]:
             out.append((name, val))
         elif type(val).__name__ == "getset_descriptor":
             out.append((name, property(doc=val.__doc__)))
+    if cls.__module__ == "gaitbo._core":
+        # A compiled class's members come in an order that changes between builds: sort them
+        # so that the generated reference only changes when the API does.
+        out.sort(key=lambda m: m[0])
     return out
 
 
