@@ -119,6 +119,7 @@ class Switch:
                 kappa_scale=opt.kappa_scale,
                 direct_evals_per_dim=opt.direct_evals_per_dim,
                 lbfgs_starts=opt.lbfgs_starts,
+                output_transform=opt.output_transform,
                 lengthscale_prior=self.then,
                 prior_data=(np.asarray(opt.X), np.asarray(opt.y)),
             )
@@ -154,6 +155,11 @@ VARIANTS: dict[str, dict] = {
     | {"lengthscale_prior": (0.2, 1.0), "strategy": lambda: Switch(None)},
     "fox_nu0.2": {"direct_evals_per_dim": 500, "lbfgs_starts": 10, "kappa_scale": 0.2},
     "fox_nu0.4": {"direct_evals_per_dim": 500, "lbfgs_starts": 10, "kappa_scale": 0.4},
+    "fox_log_log_tail": {
+        "direct_evals_per_dim": 500,
+        "lbfgs_starts": 10,
+        "output_transform": "log-log-tail",
+    },
     "fox_ls_0.3_narrow": {
         "direct_evals_per_dim": 500,
         "lbfgs_starts": 10,
@@ -169,14 +175,21 @@ def assess(x, n_runs: int) -> tuple[float, int]:
     return runs["mean_speed"], runs["falls"]
 
 
-def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:
+def optimize(name: str, seed: int, evals: int):
+    """Run variant ``name`` on ``seed``: ``(optimizer, observed speeds, first walk, wall s)``."""
     from gaitbo import BayesOpt, fox
-    from gaitbo.experiments.fox import KAPPA_SCALE, evaluate
+    from gaitbo.experiments.fox import KAPPA_SCALE, OUTPUT_TRANSFORM, evaluate
 
     kw = dict(VARIANTS[name])
     make = kw.pop("strategy", None)
     strategy = make() if make is not None else None
-    settings = {"kappa_scale": KAPPA_SCALE, "n_init": 3, "seed": seed, "on_error": "penalize"}
+    settings = {
+        "kappa_scale": KAPPA_SCALE,
+        "output_transform": OUTPUT_TRANSFORM,
+        "n_init": 3,
+        "seed": seed,
+        "on_error": "penalize",
+    }
     opt = BayesOpt(fox.BOUNDS, **(settings | kw))
     t0 = time.perf_counter()
     speeds: list[float] = []
@@ -191,7 +204,11 @@ def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:
         speeds.append(det["mean_velocity"])
         if first_walk is None and det["mean_velocity"] > WALK:
             first_walk = k
-    wall = time.perf_counter() - t0
+    return opt, speeds, first_walk, time.perf_counter() - t0
+
+
+def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:
+    opt, speeds, first_walk, wall = optimize(name, seed, evals)
     speed, falls = assess(opt.recommend()[0], n_assess)
     row = {
         "name": name,
@@ -205,6 +222,26 @@ def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:
     with open(out, "a") as fh:
         fh.write(json.dumps(row) + "\n")
     return row
+
+
+def check(name: str, seed: int, evals: int) -> dict:
+    """Re-run one (variant, seed) and assess its recommended gait as the benchmark does:
+    20 fresh 12-s runs (``fox_bo_vs_random.py``'s assessment) and the 2-minute walk."""
+    from gaitbo.experiments.fox import ASSESS_SEED, check_gait
+
+    opt, _, _, _ = optimize(name, seed, evals)
+    x = opt.recommend()[0]
+    short = check_gait(x, duration=12.0, n_seeds=20, base_seed=ASSESS_SEED)
+    walk = check_gait(x)
+    return {
+        "name": name,
+        "seed": seed,
+        "x": [float(v) for v in x],
+        "speed_12s": short["mean_speed"],
+        "falls_12s": short["falls"],
+        "speed_2min": walk["mean_speed"],
+        "falls_2min": walk["falls"],
+    }
 
 
 def report(rows: list[dict], path: Path) -> str:
@@ -247,8 +284,21 @@ def main() -> int:
     ap.add_argument("--assess-runs", type=int, default=10)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--report", action="store_true", help="only write the report")
+    ap.add_argument(
+        "--check",
+        metavar="VARIANT:SEED,...",
+        help="re-run these (variant, seed) pairs and print the recommended gait, assessed on "
+        "20 fresh 12-s runs and 5 two-minute walks",
+    )
     ap.add_argument("--out", type=Path, default=Path("results/bench/fox_variants"))
     args = ap.parse_args()
+    if args.check:
+        for item in args.check.split(","):
+            name, _, seed = item.partition(":")
+            if name not in VARIANTS or not seed.isdigit():
+                ap.error(f"--check: need VARIANT:SEED with a known variant, got {item!r}")
+            print(json.dumps(check(name, int(seed), args.evals)))
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     runs = args.out / "runs.jsonl"
     if not args.report:

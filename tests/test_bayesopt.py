@@ -260,3 +260,43 @@ def test_progress_bar_runs(capsys):
     )
     assert res.nfev == 5
     assert "5/5" in capsys.readouterr().err
+
+
+def test_auto_transform_squeezes_only_a_heavy_upper_tail():
+    """The default "auto" picks the log-log tail for a controller-like objective whose worst
+    values are orders of magnitude above the rest, and the log tail for a mild one; the
+    model then matches an optimizer given that transform explicitly."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(0.0, 1.0, size=(12, 2))
+    mild = np.sum((X - 0.3) ** 2, axis=1)
+    heavy = mild.copy()
+    heavy[:2] = [1e4, 3e5]  # two "unstable" trials
+
+    def fitted(y, transform=None):
+        kw = {} if transform is None else {"output_transform": transform}
+        opt = BayesOpt([(0.0, 1.0)] * 2, n_init=0, seed=0, **kw)
+        assert transform is not None or opt.output_transform == "auto"
+        for x, v in zip(X, y):
+            opt.tell(x, float(v))
+        return opt
+
+    for y, expect in ((heavy, "log-log-tail"), (mild, "log-tail")):
+        auto, fixed = fitted(y), fitted(y, expect)
+        assert auto.model.output_transform_["kind"] == expect
+        Q = rng.uniform(0.0, 1.0, size=(5, 2))
+        np.testing.assert_array_equal(auto.predict(Q)[0], fixed.predict(Q)[0])
+
+
+def test_resume_of_a_journal_without_output_transform_uses_the_log_tail(tmp_path):
+    """Journals written before "auto" became the default have no output_transform key and
+    ran with the log tail: resuming keeps it."""
+    path = tmp_path / "old.jsonl"
+    opt = BayesOpt([(0.0, 1.0)], n_init=2, seed=1, journal=path, output_transform="log-tail")
+    for _ in range(3):
+        x = opt.ask()
+        opt.tell(x, float((x[0] - 0.2) ** 2))
+    lines = path.read_text().splitlines()
+    header = json.loads(lines[0])
+    del header["config"]["output_transform"]
+    path.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n")
+    assert BayesOpt.resume(path).output_transform == "log-tail"

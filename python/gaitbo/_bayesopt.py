@@ -33,7 +33,7 @@ __all__ = [
 ACQUISITIONS = ("gp-ucb", "ucb", "ei", "pi")
 #: Output transforms of the Rust core (``bo_core::transform``), applied to the observed values
 #: before the GP sees them; see :class:`BayesOpt`.
-OUTPUT_TRANSFORMS = ("standardize", "log-tail", "log-log-tail", "copula")
+OUTPUT_TRANSFORMS = ("standardize", "log-tail", "log-log-tail", "copula", "auto")
 INIT_DESIGNS = ("uniform", "lhs", "sobol")
 ON_ERROR = ("penalize", "skip", "raise")
 
@@ -166,13 +166,17 @@ class BayesOpt:
         GP-UCB's ``nu``: ``kappa_t = sqrt(nu * 2 log(t^(d/2+2) pi^2 / (3 delta)))``. Default
         0.1 (measured: the theoretical ``nu = 1`` over-explores; see the Concepts guide);
         ``1`` gives the textbook schedule.
-    output_transform : {"log-tail", "log-log-tail", "standardize", "copula"}
+    output_transform : {"auto", "log-tail", "log-log-tail", "standardize", "copula"}
         How observed values are mapped before the GP sees them (always monotone, so the
         minimum stays where it is). ``"standardize"``: affine. ``"log-tail"``: values far
         above the median grow logarithmically. ``"log-log-tail"``: everything above the median
         is squeezed doubly-logarithmically onto the scale of the better half (for objectives
         whose bad region is orders of magnitude worse, e.g. unstable controllers; see
-        ``docs/lqr.md``). ``"copula"``: normal scores of the ranks.
+        ``docs/lqr.md``). ``"copula"``: normal scores of the ranks. ``"auto"`` (default):
+        at each model fit, ``"log-log-tail"`` if the worst observation lies more than 300
+        times as far above the median as the best lies below it, else ``"log-tail"``
+        (measured: the squeeze pays off for such heavy tails, but under moderate noise it
+        skews the noise and hurts; BENCHMARKS.md, "Output transform").
     direct_evals_per_dim : int
         Budget of the DIRECT search of the acquisition, per input dimension (default 250).
     lbfgs_starts : int
@@ -212,7 +216,7 @@ class BayesOpt:
         prior_data: tuple[Any, Any] | None = None,
         delta: float = 0.1,
         kappa_scale: float | None = None,
-        output_transform: str = "log-tail",
+        output_transform: str = "auto",
         direct_evals_per_dim: int = 250,
         lbfgs_starts: int = 5,
         min_noise_variance: float = 1e-6,
@@ -397,6 +401,8 @@ class BayesOpt:
         # same schedule, not today's default.
         config.setdefault("refit_growth", 0.0)
         config.setdefault("warm_refit_max_iter", 0)
+        # Before "auto" the default transform was the log tail.
+        config.setdefault("output_transform", "log-tail")
         config.update(overrides)
         return cls(space["bounds"], names=space.get("names"), journal=path, **config)
 
@@ -697,7 +703,7 @@ def minimize(
     warm_refit_max_iter: int = 0,
     names: Sequence[str] | None = None,
     kappa_scale: float | None = None,
-    output_transform: str = "log-tail",
+    output_transform: str = "auto",
     direct_evals_per_dim: int = 250,
     lbfgs_starts: int = 5,
     min_noise_variance: float = 1e-6,

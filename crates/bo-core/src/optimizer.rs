@@ -116,7 +116,7 @@ pub struct OptimizerConfig {
     /// an analytic function) can use 1e-14 so the model may interpolate and the search
     /// refine the optimum to many digits (measured in BENCHMARKS.md, "peers").
     pub min_noise_variance: f64,
-    /// Output transform (default [`OutputTransform::LogTail`]).
+    /// Output transform (default [`OutputTransform::Auto`]).
     pub output_transform: OutputTransform,
     /// Acquisition-optimizer budgets.
     pub inner: InnerOptions,

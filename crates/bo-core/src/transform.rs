@@ -18,13 +18,16 @@ use crate::special::{norm_cdf, norm_pdf};
 /// deviations (MAD × 1.4826) above the median.
 pub const LOG_TAIL_START: f64 = 2.0;
 
+/// [`OutputTransform::Auto`] squeezes the worse half when `(max - median) / (median - min)`
+/// of the observed values exceeds this.
+pub const AUTO_HEAVY_TAIL_RATIO: f64 = 300.0;
+
 /// Which transform to apply to observed values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OutputTransform {
     /// `(y - mean) / std`.
     Standardize,
-    /// Compress the upper tail logarithmically, then standardize (the default).
-    #[default]
+    /// Compress the upper tail logarithmically, then standardize.
     LogTail,
     /// Doubly-logarithmic compression of everything above the median,
     /// `g = c + τ ln(1 + ln(1 + (y - c)/τ))` for `y > c` (identity below), with `c` the median
@@ -33,6 +36,14 @@ pub enum OutputTransform {
     /// a few `τ` above the median however heavy its tail (a value `10^6 τ` above the median
     /// lands `2.7 τ` above it), so it cannot dominate the model's range or its noise estimate.
     LogLogTail,
+    /// Chosen from the data at each fit: [`OutputTransform::LogLogTail`] when the worse half
+    /// of the observations spreads more than [`AUTO_HEAVY_TAIL_RATIO`] times as far above the
+    /// median as the better half lies below it (a heavy upper tail, e.g. unstable controllers
+    /// or Goldstein-Price's 10^6 range), else [`OutputTransform::LogTail`]. Squeezing the
+    /// worse half pays off only there: under roughly symmetric noise it skews the noise of the
+    /// flat regions and hurts (measured in BENCHMARKS.md, "Output transform"). The default.
+    #[default]
+    Auto,
     /// Gaussian copula: each observation is replaced by the normal score of its rank,
     /// `Φ⁻¹((r - 1/2) / n)`, interpolated piecewise-linearly between the observed values;
     /// then standardized. Only the ordering of the data matters, so any heavy tail is tamed
@@ -41,18 +52,20 @@ pub enum OutputTransform {
 }
 
 impl OutputTransform {
-    /// Parse `"standardize"` or `"log-tail"` (also `"logtail"`).
+    /// Parse `"standardize"`, `"log-tail"` (also `"logtail"`), `"log-log-tail"`, `"copula"`
+    /// or `"auto"`.
     pub fn from_name(name: &str) -> Result<Self> {
         match name.to_ascii_lowercase().as_str() {
             "standardize" | "standard" => Ok(OutputTransform::Standardize),
             "log-tail" | "logtail" | "log_tail" => Ok(OutputTransform::LogTail),
             "log-log-tail" | "loglogtail" | "log_log_tail" => Ok(OutputTransform::LogLogTail),
             "copula" | "rank" => Ok(OutputTransform::Copula),
+            "auto" => Ok(OutputTransform::Auto),
             other => Err(Error::invalid(
                 "output_transform",
                 format!(
                     "unknown transform {other:?}; expected \"standardize\", \"log-tail\", \
-                     \"log-log-tail\" or \"copula\""
+                     \"log-log-tail\", \"copula\" or \"auto\""
                 ),
             )),
         }
@@ -65,6 +78,7 @@ impl OutputTransform {
             OutputTransform::LogTail => "log-tail",
             OutputTransform::LogLogTail => "log-log-tail",
             OutputTransform::Copula => "copula",
+            OutputTransform::Auto => "auto",
         }
     }
 }
@@ -193,6 +207,17 @@ impl FittedTransform {
         } else {
             1.0
         };
+        let kind = match kind {
+            OutputTransform::Auto => {
+                let (below, above) = (median - lo, hi - median);
+                if above > AUTO_HEAVY_TAIL_RATIO * below.max(1e-12 * (1.0 + median.abs())) {
+                    OutputTransform::LogLogTail
+                } else {
+                    OutputTransform::LogTail
+                }
+            }
+            k => k,
+        };
         // LogLogTail: the tail starts at the median, on the scale of the better half.
         let rscale = if kind == OutputTransform::LogLogTail {
             let half = median - lo;
@@ -234,7 +259,11 @@ impl FittedTransform {
     /// The identity-like transform used before any data exists (shift 0, scale 1).
     pub fn identity(kind: OutputTransform) -> Self {
         FittedTransform {
-            kind,
+            kind: if kind == OutputTransform::Auto {
+                OutputTransform::LogTail
+            } else {
+                kind
+            },
             median: 0.0,
             rscale: 1.0,
             shift: 0.0,
@@ -246,7 +275,7 @@ impl FittedTransform {
     fn compress(&self, y: f64) -> f64 {
         match self.kind {
             OutputTransform::Standardize => y,
-            OutputTransform::LogTail => {
+            OutputTransform::LogTail | OutputTransform::Auto => {
                 let z = (y - self.median) / self.rscale;
                 let c = LOG_TAIL_START;
                 let zc = if z > c { c + (z - c).ln_1p() } else { z };
@@ -325,7 +354,7 @@ impl FittedTransform {
         // Returns (y, dy/dg).
         match self.kind {
             OutputTransform::Standardize => (g, 1.0),
-            OutputTransform::LogTail => {
+            OutputTransform::LogTail | OutputTransform::Auto => {
                 let zc = (g - self.median) / self.rscale;
                 let c = LOG_TAIL_START;
                 if zc > c {
@@ -454,6 +483,47 @@ mod tests {
         let h = 1e-6;
         let fd = (t.inverse(w0 + h).0 - t.inverse(w0 - h).0) / (2.0 * h);
         assert!((dy - fd).abs() < 1e-5 * fd.abs());
+    }
+
+    #[test]
+    fn auto_squeezes_only_a_heavy_upper_tail() {
+        // LQR-like: the worse half spans hundreds of times the better half.
+        let heavy = [-3.6, -3.5, -3.0, -2.0, 5.0, 50.0, 400.0, 2400.0];
+        let t = FittedTransform::fit(OutputTransform::Auto, &heavy).unwrap();
+        assert_eq!(t.kind(), OutputTransform::LogLogTail);
+        let same = FittedTransform::fit(OutputTransform::LogLogTail, &heavy).unwrap();
+        for &v in &heavy {
+            assert_eq!(t.forward(v), same.forward(v));
+        }
+        assert_increasing_and_invertible(&t, 2000, 0.5);
+        // Symmetric noise around a level: left to the log tail, exactly.
+        let sym = [-1.2, -0.7, -0.1, 0.0, 0.2, 0.4, 0.9, 1.3];
+        let t = FittedTransform::fit(OutputTransform::Auto, &sym).unwrap();
+        assert_eq!(t.kind(), OutputTransform::LogTail);
+        let same = FittedTransform::fit(OutputTransform::LogTail, &sym).unwrap();
+        for &v in &sym {
+            assert_eq!(t.forward(v), same.forward(v));
+        }
+        // Just below and above the threshold ratio (median 0, better half 1 below it).
+        let below = [-1.0, 0.0, 0.0, 0.0, AUTO_HEAVY_TAIL_RATIO * 0.99];
+        let above = [-1.0, 0.0, 0.0, 0.0, AUTO_HEAVY_TAIL_RATIO * 1.01];
+        let kind = |y: &[f64]| {
+            FittedTransform::fit(OutputTransform::Auto, y)
+                .unwrap()
+                .kind()
+        };
+        assert_eq!(kind(&below), OutputTransform::LogTail);
+        assert_eq!(kind(&above), OutputTransform::LogLogTail);
+        // Before any data, and by name.
+        assert_eq!(
+            FittedTransform::identity(OutputTransform::Auto).kind(),
+            OutputTransform::LogTail
+        );
+        assert_eq!(
+            OutputTransform::from_name("auto").unwrap(),
+            OutputTransform::Auto
+        );
+        assert_eq!(OutputTransform::Auto.name(), "auto");
     }
 
     #[test]

@@ -60,7 +60,7 @@ impl PyOptimizer {
     #[pyo3(signature = (bounds, *, acquisition="gp-ucb", kappa=None, delta=0.1, n_init=None,
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
         refit_growth=0.0, warm_refit_max_iter=0, kappa_scale=None,
-        output_transform="log-tail", direct_evals_per_dim=250, lbfgs_starts=5, prior=true,
+        output_transform="auto", direct_evals_per_dim=250, lbfgs_starts=5, prior=true,
         min_noise_variance=1e-6, lengthscale_prior=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(

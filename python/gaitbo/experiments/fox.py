@@ -92,6 +92,12 @@ to 0.464) and cut the seeds without any walking gait from 11 to 6 (docs/fox.md,
 LBFGS_STARTS = 10
 """L-BFGS-B refinements of the best DIRECT points per acquisition search (engine: 5)."""
 
+OUTPUT_TRANSFORM = "log-tail"
+"""Output transform for Fox. Every Fox number in the docs was measured with it (it was the
+engine's default until the engine switched to ``"auto"``); squeezing the worse half instead
+(``"log-log-tail"``) found a walking gait in every seed but climbed less, median 0.440 vs
+0.494 m/s over 30 seeds (docs/fox.md, "Exploration")."""
+
 _EVAL_STRIDE = 1_000_003  # seeds of evaluation k of run s: s * stride + k (k < stride)
 
 
@@ -208,6 +214,7 @@ def run_bo(
     kernel: str = "se_ard",
     direct_evals_per_dim: int = DIRECT_EVALS_PER_DIM,
     lbfgs_starts: int = LBFGS_STARTS,
+    output_transform: str = OUTPUT_TRANSFORM,
     criterion: str = "speed",
     journal: str | os.PathLike[str] | None = None,
     options: dict[str, Any] | None = None,
@@ -244,6 +251,7 @@ def run_bo(
             kernel=kernel,
             direct_evals_per_dim=direct_evals_per_dim,
             lbfgs_starts=lbfgs_starts,
+            output_transform=output_transform,
             n_init=n_init,
             seed=seed,
             journal=journal,
@@ -316,7 +324,14 @@ def refit_journal(
     recs = [r for r in journal_records(path) if "runs" in r]
     if not recs:
         raise ValueError(f"journal: {path} has no finished gaitbo fox trial")
-    opt = BayesOpt(fox.BOUNDS, n_init=0, seed=0, names=fox.PARAMETER_NAMES, kernel=kernel)
+    opt = BayesOpt(
+        fox.BOUNDS,
+        n_init=0,
+        seed=0,
+        names=fox.PARAMETER_NAMES,
+        kernel=kernel,
+        output_transform=OUTPUT_TRANSFORM,
+    )
     vals = [criterion_value(r, criterion) for r in recs]
     n_ok = sum(v is not None for v in vals)
     # Valid trials first: the optimizer's penalty for a failed trial (a gait that fell) is

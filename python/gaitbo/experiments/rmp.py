@@ -56,7 +56,8 @@ def optimize_weights(
         return rmp.objective(demo, channels, x.reshape(len(channels), nb))
 
     t0 = time.perf_counter()
-    res = minimize(f, bounds, n_evals=int(n_evals), seed=int(seed))
+    # docs/rmp.md was measured with the log tail (the engine's default until "auto").
+    res = minimize(f, bounds, n_evals=int(n_evals), seed=int(seed), output_transform="log-tail")
     wall = time.perf_counter() - t0
     mse = np.log(np.asarray(res.func_vals, dtype=float))
     # The objective is deterministic: keep the best evaluated weights.
