@@ -300,3 +300,16 @@ def test_resume_of_a_journal_without_output_transform_uses_the_log_tail(tmp_path
     del header["config"]["output_transform"]
     path.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n")
     assert BayesOpt.resume(path).output_transform == "log-tail"
+
+
+def test_deterministic_objective_recommends_its_best_observation():
+    f = testfns.branin
+    opt = BayesOpt(f.bounds, n_init=5, seed=2, min_noise_variance=1e-14)
+    ys = []
+    for _ in range(15):
+        x = opt.ask()
+        ys.append(float(f(x)))
+        opt.tell(x, ys[-1])
+    x_rec, _, _ = opt.recommend()
+    assert float(f(x_rec)) == min(ys)
+    assert opt.model.output_transform_["kind"] == "log-log-tail"

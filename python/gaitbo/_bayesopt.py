@@ -188,6 +188,8 @@ class BayesOpt:
         the output's standard deviation, right for measured objectives. For a deterministic
         objective (an analytic function, a noise-free simulation) ``1e-14`` lets the model
         interpolate and the search refine the optimum to many more digits (BENCHMARKS.md).
+        At or below ``1e-10`` the objective counts as deterministic: :meth:`recommend`
+        returns the best observed point and ``"auto"`` uses the log-log tail.
     lengthscale_prior : {None, "dim-scaled"} or (median, log_std)
         Log-normal prior of the MAP fit on every length-scale, in unit-cube units (the box's
         side is 1). ``None``: the engine's default, median 0.5 and log std 1.
@@ -585,7 +587,8 @@ class BayesOpt:
         """``(x, mean, std)``: the evaluated point with the lowest posterior mean.
 
         Under noise this is the honest choice: the luckiest single observation is biased low,
-        the posterior mean averages the noise over nearby evaluations. ``std`` is the
+        the posterior mean averages the noise over nearby evaluations. For a deterministic
+        objective (``min_noise_variance <= 1e-10``) it is the best observed point. ``std`` is the
         posterior std of the latent function at ``x`` (user units).
         """
         if self._core.n_obs() == 0:

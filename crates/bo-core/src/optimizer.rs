@@ -42,6 +42,13 @@ pub const DEFAULT_REFIT_GROWTH: f64 = 0.0;
 /// Default [`OptimizerConfig::min_noise_variance`]: 1e-6 in standardized output units.
 pub const DEFAULT_MIN_NOISE_VARIANCE: f64 = 1e-6;
 
+/// A [`OptimizerConfig::min_noise_variance`] at or below this declares the objective
+/// deterministic: [`Optimizer::recommend`] then returns the best *observed* point (an
+/// observation is the truth, nothing to average) and [`OutputTransform::Auto`] always uses
+/// the log-log tail (its squeeze hurts only by skewing noise; measured in BENCHMARKS.md,
+/// "Output transform").
+pub const DETERMINISTIC_NOISE_VARIANCE: f64 = 1e-10;
+
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InnerOptions {
@@ -472,7 +479,7 @@ impl Optimizer {
         self.n_refits = state.n_refits;
         if state.n_fit > 0 {
             self.transform =
-                FittedTransform::fit(self.cfg.output_transform, &self.y[..state.n_fit])?;
+                FittedTransform::fit(self.transform_kind(), &self.y[..state.n_fit])?;
             // Rebuild the model exactly as it stood after that fit: the first `n_fit`
             // observations; later ones are added (or trigger a refit) as in an
             // uninterrupted run.
@@ -527,7 +534,7 @@ impl Optimizer {
         }
         let due = self.gp.is_none() || n - self.n_fit >= self.refit_gap();
         if due {
-            self.transform = FittedTransform::fit(self.cfg.output_transform, &self.y)?;
+            self.transform = FittedTransform::fit(self.transform_kind(), &self.y)?;
             let w = self.transformed(0, n);
             let initial = match &self.warm {
                 Some(theta) => Hyperparameters::from_log(theta)?,
@@ -699,14 +706,36 @@ impl Optimizer {
         best
     }
 
-    /// The evaluated point with the lowest posterior mean (fits the model if needed).
+    /// Whether the configuration declares the objective deterministic
+    /// ([`DETERMINISTIC_NOISE_VARIANCE`]).
+    pub fn deterministic(&self) -> bool {
+        self.cfg.min_noise_variance <= DETERMINISTIC_NOISE_VARIANCE
+    }
+
+    /// The output transform fitted at the next refit: the configured one, except that
+    /// [`OutputTransform::Auto`] is the log-log tail for a deterministic objective.
+    fn transform_kind(&self) -> OutputTransform {
+        match self.cfg.output_transform {
+            OutputTransform::Auto if self.deterministic() => OutputTransform::LogLogTail,
+            k => k,
+        }
+    }
+
+    /// The evaluated point with the lowest posterior mean (fits the model if needed); for a
+    /// deterministic objective ([`Optimizer::deterministic`]) the best observed point.
     pub fn recommend(&mut self) -> Result<Recommendation> {
         if self.n_obs() == 0 {
             return Err(Error::invalid("recommend", "no observations yet"));
         }
         self.update_model()?;
         let gp = self.gp.as_ref().expect("model updated");
-        let (i, _) = self.best_posterior_mean(gp);
+        let i = if self.deterministic() {
+            (0..self.y.len())
+                .min_by(|&a, &b| self.y[a].total_cmp(&self.y[b]))
+                .expect("at least one observation")
+        } else {
+            self.best_posterior_mean(gp).0
+        };
         let mut ws = gp.workspace();
         let (mu, var) = gp.predict_one(&self.xu[i * self.d..(i + 1) * self.d], &mut ws);
         let (mean, std) = self.transform.inverse_normal(mu, var.max(0.0).sqrt());
@@ -883,6 +912,30 @@ mod tests {
                 s.x
             })
             .collect()
+    }
+
+    #[test]
+    fn a_deterministic_objective_gets_its_best_observation_and_the_log_log_tail() {
+        let mut noisy = Optimizer::new(config(0.0)).unwrap();
+        let mut cfg = config(0.0);
+        cfg.min_noise_variance = 1e-14;
+        let mut det = Optimizer::new(cfg).unwrap();
+        assert!(det.deterministic() && !noisy.deterministic());
+        for opt in [&mut noisy, &mut det] {
+            run(opt, 15);
+        }
+        let best = (0..det.n_obs())
+            .min_by(|&a, &b| det.y[a].total_cmp(&det.y[b]))
+            .unwrap();
+        let r = det.recommend().unwrap();
+        assert_eq!(r.index, best);
+        assert_eq!(det.transform.kind(), OutputTransform::LogLogTail);
+        // The default noise floor keeps the posterior-mean rule and the data-driven choice
+        // (this objective's tail is mild: the log tail).
+        let r = noisy.recommend().unwrap();
+        let gp = noisy.gp.as_ref().unwrap();
+        assert_eq!(r.index, noisy.best_posterior_mean(gp).0);
+        assert_eq!(noisy.transform.kind(), OutputTransform::LogTail);
     }
 
     #[test]
