@@ -17,6 +17,8 @@ Peers run with their defaults; gaitbo with its defaults, on the noise-free funct
 ``gaitbo-det`` (``min_noise_variance=1e-14``: the user declares the objective deterministic, as
 egobox assumes by default), and on the LQR also with the settings of
 ``gaitbo lqr`` (Matern-5/2, ``log-log-tail``, a larger acquisition search; docs/lqr.md).
+``gaitbo-log-tail`` and ``gaitbo-log-log-tail`` are the defaults with the output transform
+fixed instead of ``"auto"`` (in the table only, not in the figures).
 
 Noise of the noisy versions: sigma = 5 % of (median of f over the box - f_opt), the median
 from 4,096 uniform points with a fixed seed (the values are printed in the report).
@@ -49,7 +51,19 @@ from typing import Any, Callable
 
 import numpy as np
 
-LIBRARIES = ("gaitbo", "gaitbo-det", "gaitbo-lqr", "egobox", "skopt", "bayes_opt")
+LIBRARIES = (
+    "gaitbo",
+    "gaitbo-det",
+    "gaitbo-lqr",
+    "gaitbo-log-tail",
+    "gaitbo-log-log-tail",
+    "egobox",
+    "skopt",
+    "bayes_opt",
+)
+# gaitbo's defaults with one output transform fixed instead of "auto" (BENCHMARKS.md, "Output
+# transform"); in the table, not in the figures.
+TRANSFORM_VARIANTS = {"gaitbo-log-tail": "log-tail", "gaitbo-log-log-tail": "log-log-tail"}
 LIMBO = ("branin", "goldstein_price", "six_hump_camel", "hartmann3", "hartmann6", "rastrigin4")
 NOISE_FRACTION = 0.05
 
@@ -162,13 +176,19 @@ class Tracker:
         return y
 
 
-def run_gaitbo(p: Problem, seed: int, lqr_settings: bool, deterministic: bool = False) -> Tracker:
+def run_gaitbo(
+    p: Problem,
+    seed: int,
+    lqr_settings: bool,
+    deterministic: bool = False,
+    transform: str | None = None,
+) -> Tracker:
     from gaitbo import BayesOpt
 
     t = Tracker(p, seed)
-    opts: dict[str, Any] = {}
+    opts: dict[str, Any] = {} if transform is None else {"output_transform": transform}
     if deterministic:
-        opts = dict(min_noise_variance=1e-14)
+        opts["min_noise_variance"] = 1e-14
     if lqr_settings:
         opts = dict(
             kernel="matern52",
@@ -284,6 +304,10 @@ RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
     "gaitbo": lambda p, s: run_gaitbo(p, s, lqr_settings=False),
     "gaitbo-det": lambda p, s: run_gaitbo(p, s, lqr_settings=False, deterministic=True),
     "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, lqr_settings=True),
+    **{
+        lib: (lambda p, s, tr=tr: run_gaitbo(p, s, lqr_settings=False, transform=tr))
+        for lib, tr in TRANSFORM_VARIANTS.items()
+    },
     "egobox": run_egobox,
     "skopt": run_skopt,
     "bayes_opt": run_bayes_opt,
@@ -332,6 +356,7 @@ def _version(lib: str) -> str:
         "gaitbo": "gaitbo",
         "gaitbo-lqr": "gaitbo",
         "gaitbo-det": "gaitbo",
+        **{lib: "gaitbo" for lib in TRANSFORM_VARIANTS},
         "egobox": "egobox",
         "skopt": "scikit-optimize",
         "bayes_opt": "bayesian-optimization",
@@ -421,7 +446,7 @@ def report(out: str) -> str:
         fh.write(text + "\n")
     with open(os.path.join(out, "peers.json"), "w") as fh:
         json.dump({"summary": summary, "noise": noise}, fh, indent=1)
-    _figures(out, groups, problems, libs)
+    _figures(out, groups, problems, [lib for lib in libs if lib not in TRANSFORM_VARIANTS])
     return text
 
 
