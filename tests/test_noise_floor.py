@@ -24,7 +24,16 @@ def _fitted_noise(opt):
 
 def _run(fun, floor, n=25, seed=0):
     kw = {} if floor is None else {"min_noise_variance": floor}
-    opt = BayesOpt([(0.0, 2.0)] * 2, n_init=6, seed=seed, direct_evals_per_dim=60, **kw)
+    # The log tail throughout: with a deterministic floor "auto" would switch to the log-log
+    # tail, and this test is about the floor, not the transform.
+    opt = BayesOpt(
+        [(0.0, 2.0)] * 2,
+        n_init=6,
+        seed=seed,
+        direct_evals_per_dim=60,
+        output_transform="log-tail",
+        **kw,
+    )
     for _ in range(n):
         x = opt.ask()
         opt.tell(x, fun(x))
