@@ -478,8 +478,7 @@ impl Optimizer {
         self.n_fit = state.n_fit;
         self.n_refits = state.n_refits;
         if state.n_fit > 0 {
-            self.transform =
-                FittedTransform::fit(self.transform_kind(), &self.y[..state.n_fit])?;
+            self.transform = FittedTransform::fit(self.transform_kind(), &self.y[..state.n_fit])?;
             // Rebuild the model exactly as it stood after that fit: the first `n_fit`
             // observations; later ones are added (or trigger a refit) as in an
             // uninterrupted run.
