@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from gaitbo import BayesOpt, GaussianProcess, minimize, testfns
 from gaitbo._bayesopt import PENALTY_MARGIN
-from gaitbo._parallel import _as_exception
+from gaitbo._errors import as_exception as _as_exception
 from gaitbo.journal import read_journal
 
 

@@ -65,11 +65,8 @@ class _BackgroundCall:
         while not self._done.wait(_SLICE):
             pass
         if self._error is not None:
-            raise _as_exception(self._error)
+            raise as_exception(self._error)
         return self._result
-
-
-_as_exception = as_exception  # (the name the tests and older code use)
 
 
 def _ask_key(opt: BayesOpt, pending: np.ndarray) -> tuple[int, int, bytes]:
@@ -123,7 +120,7 @@ def core_ask(opt: BayesOpt, pending: np.ndarray) -> tuple[Any, str, dict[str, An
         try:
             return opt._core.ask(pending)
         except BaseException as exc:
-            raise _as_exception(exc) from None
+            raise as_exception(exc) from None
     call = _BackgroundCall(opt._core.ask, pending)
     opt._inflight_ask = (call, key)
     try:
