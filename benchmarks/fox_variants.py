@@ -227,18 +227,18 @@ def one(name: str, seed: int, evals: int, n_assess: int, out: str) -> dict:
 def check(name: str, seed: int, evals: int) -> dict:
     """Re-run one (variant, seed) and assess its recommended gait as the benchmark does:
     20 fresh 12-s runs (``fox_bo_vs_random.py``'s assessment) and the 2-minute walk."""
-    from gaitbo.experiments.fox import ASSESS_SEED, check_gait
+    from gaitbo.experiments.fox import check_gait
 
     opt, _, _, _ = optimize(name, seed, evals)
     x = opt.recommend()[0]
-    short = check_gait(x, duration=12.0, n_seeds=20, base_seed=ASSESS_SEED)
+    speed, falls = assess(x, 20)
     walk = check_gait(x)
     return {
         "name": name,
         "seed": seed,
         "x": [float(v) for v in x],
-        "speed_12s": short["mean_speed"],
-        "falls_12s": short["falls"],
+        "speed_12s": speed,
+        "falls_12s": falls,
         "speed_2min": walk["mean_speed"],
         "falls_2min": walk["falls"],
     }
