@@ -1,0 +1,133 @@
+"""Screen variants of gaitbo's settings on the problems of ``peers.py`` (issue #7).
+
+Each variant is a set of extra :class:`gaitbo.BayesOpt` keywords on top of the defaults; every
+run uses the loop of ``peers.py``'s ``run_gaitbo`` (same initial points, noise draws and
+budget), without the timing. Per run it records the simple regret at the recommended point
+(the number in the peers table) and at the best observed point, both on the noise-free
+function. Results are appended to ``--out`` (JSON lines; a run already there is skipped) and
+summarized as medians and quartiles per variant, problem and seed range.
+
+Example (BENCHMARKS.md, "How many seeds a verdict needs")::
+
+    python benchmarks/screen.py --variants '{"nu0.05": {"kappa_scale": 0.05}, "default": {}}' \\
+        --problems hartmann6_noisy,branin_noisy --seeds 0-29 --out results/bench/screen.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import peers  # noqa: E402  (the problems, the initial design and the noise live there)
+
+
+def run(
+    problem: str,
+    seed: int,
+    options: dict[str, Any],
+    n_iter: int | None = None,
+    design: str = "peers",
+) -> tuple[float, float]:
+    """Regret at the recommended and at the best observed point after the budget (the
+    problem's, or ``n_iter`` iterations after the initial points). ``design="peers"``: the
+    initial points of ``peers.py`` (shared with the peers); ``"engine"``: ``BayesOpt``'s own
+    initial design (``n_init`` points from ``seed``), as ``gaitbo.minimize`` runs it."""
+    from gaitbo import BayesOpt
+
+    p = peers.make_problem(problem, n_iter)
+    t = peers.Tracker(p, seed)
+    if design == "engine":
+        opt = BayesOpt(p.bounds, n_init=p.n_init, seed=seed, journal=None, **options)
+        for _ in range(p.n_init):
+            x = opt.ask()
+            opt.tell(x, t.observe(x))
+    else:
+        opt = BayesOpt(p.bounds, n_init=0, seed=seed, journal=None, **options)
+        for x in peers.initial_design(p, seed):
+            opt.tell(x, t.observe(x))
+    for _ in range(p.n_iter):
+        x = opt.ask()
+        opt.tell(x, t.observe(x))
+    return p.regret(opt.recommend()[0]), p.regret(t.best_x)
+
+
+def _records(path: str) -> list[dict[str, Any]]:
+    with open(path, encoding="utf-8") as fh:
+        return [json.loads(line) for line in fh if line.strip()]
+
+
+def summary(path: str) -> str:
+    """Median [q25, q75] of the recommended point's regret per variant and problem."""
+    rows: dict[tuple[str, int, str, str], list[float]] = {}
+    for r in _records(path):
+        key = (r["problem"], r["n_iter"], r["design"], r["variant"])
+        rows.setdefault(key, []).append(r["regret"])
+    out = [
+        "| problem | iterations | design | variant | seeds | regret median [q25, q75] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (prob, n_iter, design, var), v in sorted(rows.items()):
+        q = np.quantile(v, [0.25, 0.5, 0.75])
+        out.append(
+            f"| {prob} | {n_iter} | {design} | {var} | {len(v)} | "
+            f"{q[1]:.3g} [{q[0]:.3g}, {q[2]:.3g}] |"
+        )
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--variants", required=True, help='JSON: {"name": {BayesOpt keywords}}')
+    ap.add_argument("--problems", required=True, help="comma-separated peers.py problems")
+    ap.add_argument("--seeds", default="10", help="N (0..N-1), A-B or a comma list")
+    ap.add_argument("--iters", type=int, default=None, help="override the iteration budget")
+    ap.add_argument(
+        "--design",
+        choices=("peers", "engine"),
+        default="peers",
+        help="initial points: peers.py's (default) or BayesOpt's own",
+    )
+    ap.add_argument("--out", default="results/bench/screen.jsonl")
+    args = ap.parse_args(argv)
+    try:
+        variants = json.loads(args.variants)
+    except json.JSONDecodeError as e:
+        raise SystemExit(f"--variants: not JSON ({e}): {args.variants!r}") from None
+    if not isinstance(variants, dict) or not all(isinstance(v, dict) for v in variants.values()):
+        raise SystemExit(f'--variants: need {{"name": {{keywords}}}}, got {args.variants!r}')
+    problems = args.problems.split(",")
+    for prob in problems:
+        if prob not in peers.all_problems():
+            raise SystemExit(f"--problems: unknown problem {prob!r}; choose {peers.all_problems()}")
+    seeds = peers._parse_seeds(args.seeds)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    done = set()
+    if os.path.exists(args.out):
+        for r in _records(args.out):
+            done.add((r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"]))
+    for prob in problems:
+        for name, options in variants.items():
+            for s in seeds:
+                n_iter = peers.make_problem(prob, args.iters).n_iter
+                if (name, prob, s, n_iter, args.design) in done:
+                    continue
+                rec, best = run(prob, s, options, n_iter, args.design)
+                row = {"variant": name, "options": options, "problem": prob, "seed": s}
+                row |= {"n_iter": n_iter, "design": args.design}
+                row |= {"regret": rec, "regret_best_observed": best}
+                with open(args.out, "a", encoding="utf-8") as fh:
+                    fh.write(json.dumps(row) + "\n")
+                print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
+    if os.path.exists(args.out):
+        print(summary(args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
