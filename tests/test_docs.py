@@ -71,7 +71,10 @@ RUST_SOURCES = [
     *sorted(ROOT.glob("crates/*/examples/*.rs")),
     *sorted(ROOT.glob("crates/*/src/lib.rs")),
 ]
-BLOCK_TIMEOUT = 240  # s; a block that needs longer needs a `<!-- test: ... -->` small form
+# s; a block that needs longer needs a `<!-- test: ... -->` small form. The first `cargo run`
+# block builds the dev profile of rapier2d and nalgebra (`cargo test` built the test profile),
+# which takes minutes on 2 busy cores: a fresh clone timed out at 240 s under load.
+BLOCK_TIMEOUT = 600
 
 # --------------------------------------------------------------------------- block parsing
 
