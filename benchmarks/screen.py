@@ -101,6 +101,13 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--variants: not JSON ({e}): {args.variants!r}") from None
     if not isinstance(variants, dict) or not all(isinstance(v, dict) for v in variants.values()):
         raise SystemExit(f'--variants: need {{"name": {{keywords}}}}, got {args.variants!r}')
+    from gaitbo import BayesOpt
+
+    for name, options in variants.items():  # a typo fails before any run, not after hours
+        try:
+            BayesOpt([(0.0, 1.0)], seed=0, journal=None, **options)
+        except (TypeError, ValueError) as e:
+            raise SystemExit(f"--variants: {name!r}: {e}") from None
     problems = args.problems.split(",")
     for prob in problems:
         if prob not in peers.all_problems():

@@ -81,12 +81,19 @@ def test_main_appends_resumes_and_summarizes(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("flag", "value"),
-    [("--variants", "[1]"), ("--variants", "{not json"), ("--problems", "branin_typo")],
+    ("flag", "value", "named"),
+    [
+        ("--variants", "[1]", "[1]"),
+        ("--variants", "{not json", "{not json"),
+        ("--variants", '{"v": {"kapa_scale": 1}}', "kapa_scale"),
+        ("--variants", '{"v": {"kappa_scale": -1}}', "kappa_scale"),
+        ("--problems", "branin_typo", "branin_typo"),
+    ],
 )
-def test_bad_arguments_name_the_flag_and_the_value(tmp_path, flag, value):
+def test_bad_arguments_name_the_flag_and_the_value(tmp_path, flag, value, named):
     argv = ["--variants", "{}", "--problems", "branin", "--out", str(tmp_path / "s.jsonl")]
     argv[argv.index(flag) + 1] = value
     with pytest.raises(SystemExit) as e:
         screen.main(argv)
-    assert flag in str(e.value) and value in str(e.value)
+    assert flag in str(e.value) and named in str(e.value)
+    assert not (tmp_path / "s.jsonl").exists()  # nothing ran
