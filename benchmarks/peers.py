@@ -176,30 +176,32 @@ class Tracker:
         return y
 
 
+# `gaitbo lqr`'s settings (docs/lqr.md): the `gaitbo-lqr` row.
+LQR_SETTINGS: dict[str, Any] = {
+    "kernel": "matern52",
+    "output_transform": "log-log-tail",
+    "direct_evals_per_dim": 500,
+    "lbfgs_starts": 10,
+}
+
+
 def run_gaitbo(
-    p: Problem,
-    seed: int,
-    lqr_settings: bool,
-    deterministic: bool = False,
-    transform: str | None = None,
+    p: Problem, seed: int, options: dict[str, Any] | None = None, design: str = "peers"
 ) -> Tracker:
+    """gaitbo's ``BayesOpt`` with extra keywords ``options`` (none: the defaults).
+
+    ``design="peers"``: start from the initial points every library shares;
+    ``"engine"``: from ``BayesOpt``'s own initial design (``p.n_init`` points from ``seed``,
+    as ``gaitbo.minimize`` runs it; its steps are recorded like the iterations)."""
     from gaitbo import BayesOpt
 
     t = Tracker(p, seed)
-    opts: dict[str, Any] = {} if transform is None else {"output_transform": transform}
-    if deterministic:
-        opts["min_noise_variance"] = 1e-14
-    if lqr_settings:
-        opts = dict(
-            kernel="matern52",
-            output_transform="log-log-tail",
-            direct_evals_per_dim=500,
-            lbfgs_starts=10,
-        )
-    opt = BayesOpt(p.bounds, n_init=0, seed=seed, journal=None, **opts)
-    for x in initial_design(p, seed):
-        opt.tell(x, t.observe(x))
-    for _ in range(p.n_iter):
+    n_init = p.n_init if design == "engine" else 0
+    opt = BayesOpt(p.bounds, n_init=n_init, seed=seed, journal=None, **(options or {}))
+    if design != "engine":
+        for x in initial_design(p, seed):
+            opt.tell(x, t.observe(x))
+    for _ in range(n_init + p.n_iter):
         a = time.perf_counter()
         x = opt.ask()
         b = time.perf_counter()
@@ -301,11 +303,11 @@ def run_egobox(p: Problem, seed: int) -> Tracker:
 
 
 RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
-    "gaitbo": lambda p, s: run_gaitbo(p, s, lqr_settings=False),
-    "gaitbo-det": lambda p, s: run_gaitbo(p, s, lqr_settings=False, deterministic=True),
-    "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, lqr_settings=True),
+    "gaitbo": lambda p, s: run_gaitbo(p, s),
+    "gaitbo-det": lambda p, s: run_gaitbo(p, s, {"min_noise_variance": 1e-14}),
+    "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, LQR_SETTINGS),
     **{
-        lib: (lambda p, s, tr=tr: run_gaitbo(p, s, lqr_settings=False, transform=tr))
+        lib: (lambda p, s, tr=tr: run_gaitbo(p, s, {"output_transform": tr}))
         for lib, tr in TRANSFORM_VARIANTS.items()
     },
     "egobox": run_egobox,

@@ -1,11 +1,12 @@
 """Screen variants of gaitbo's settings on the problems of ``peers.py`` (issue #7).
 
 Each variant is a set of extra :class:`gaitbo.BayesOpt` keywords on top of the defaults; every
-run uses the loop of ``peers.py``'s ``run_gaitbo`` (same initial points, noise draws and
-budget), without the timing. Per run it records the simple regret at the recommended point
-(the number in the peers table) and at the best observed point, both on the noise-free
-function. Results are appended to ``--out`` (JSON lines; a run already there is skipped) and
-summarized as medians and quartiles per variant, problem and seed range.
+run is ``peers.py``'s ``run_gaitbo`` with them (same initial points, noise draws and budget).
+Per run it records the simple regret at the recommended point (the number in the peers
+table) and at the best observed point, both on the noise-free function. Results are appended
+to ``--out`` (JSON lines, written and read as ``peers.py`` does its ``runs.jsonl``; a run
+already there is skipped) and summarized as medians and quartiles per variant, problem and
+seed range.
 
 Example (BENCHMARKS.md, "How many seeds a verdict needs")::
 
@@ -21,8 +22,6 @@ import os
 import sys
 from typing import Any
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peers  # noqa: E402  (the problems, the initial design and the noise live there)
 
@@ -35,37 +34,18 @@ def run(
     design: str = "peers",
 ) -> tuple[float, float]:
     """Regret at the recommended and at the best observed point after the budget (the
-    problem's, or ``n_iter`` iterations after the initial points). ``design="peers"``: the
-    initial points of ``peers.py`` (shared with the peers); ``"engine"``: ``BayesOpt``'s own
-    initial design (``n_init`` points from ``seed``), as ``gaitbo.minimize`` runs it."""
-    from gaitbo import BayesOpt
-
+    problem's, or ``n_iter`` iterations after the initial points) of ``peers.run_gaitbo``.
+    ``design="peers"``: the initial points of ``peers.py`` (shared with the peers);
+    ``"engine"``: ``BayesOpt``'s own initial design, as ``gaitbo.minimize`` runs it."""
     p = peers.make_problem(problem, n_iter)
-    t = peers.Tracker(p, seed)
-    if design == "engine":
-        opt = BayesOpt(p.bounds, n_init=p.n_init, seed=seed, journal=None, **options)
-        for _ in range(p.n_init):
-            x = opt.ask()
-            opt.tell(x, t.observe(x))
-    else:
-        opt = BayesOpt(p.bounds, n_init=0, seed=seed, journal=None, **options)
-        for x in peers.initial_design(p, seed):
-            opt.tell(x, t.observe(x))
-    for _ in range(p.n_iter):
-        x = opt.ask()
-        opt.tell(x, t.observe(x))
-    return p.regret(opt.recommend()[0]), p.regret(t.best_x)
-
-
-def _records(path: str) -> list[dict[str, Any]]:
-    with open(path, encoding="utf-8") as fh:
-        return [json.loads(line) for line in fh if line.strip()]
+    t = peers.run_gaitbo(p, seed, options, design)
+    return t.regret[-1], p.regret(t.best_x)
 
 
 def summary(path: str) -> str:
     """Median [q25, q75] of the recommended point's regret per variant and problem."""
     rows: dict[tuple[str, int, str, str], list[float]] = {}
-    for r in _records(path):
+    for r in peers.load_runs(path):
         key = (r["problem"], r["n_iter"], r["design"], r["variant"])
         rows.setdefault(key, []).append(r["regret"])
     out = [
@@ -73,10 +53,10 @@ def summary(path: str) -> str:
         "|---|---|---|---|---|---|",
     ]
     for (prob, n_iter, design, var), v in sorted(rows.items()):
-        q = np.quantile(v, [0.25, 0.5, 0.75])
+        q25, q50, q75 = peers._q(v)
         out.append(
             f"| {prob} | {n_iter} | {design} | {var} | {len(v)} | "
-            f"{q[1]:.3g} [{q[0]:.3g}, {q[2]:.3g}] |"
+            f"{q50:.3g} [{q25:.3g}, {q75:.3g}] |"
         )
     return "\n".join(out)
 
@@ -114,22 +94,21 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"--problems: unknown problem {prob!r}; choose {peers.all_problems()}")
     seeds = peers._parse_seeds(args.seeds)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    done = set()
-    if os.path.exists(args.out):
-        for r in _records(args.out):
-            done.add((r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"]))
+    done = {
+        (r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"])
+        for r in peers.load_runs(args.out)
+    }
     for prob in problems:
+        n_iter = peers.make_problem(prob, args.iters).n_iter
         for name, options in variants.items():
             for s in seeds:
-                n_iter = peers.make_problem(prob, args.iters).n_iter
                 if (name, prob, s, n_iter, args.design) in done:
                     continue
                 rec, best = run(prob, s, options, n_iter, args.design)
                 row = {"variant": name, "options": options, "problem": prob, "seed": s}
                 row |= {"n_iter": n_iter, "design": args.design}
                 row |= {"regret": rec, "regret_best_observed": best}
-                with open(args.out, "a", encoding="utf-8") as fh:
-                    fh.write(json.dumps(row) + "\n")
+                peers.append_run(args.out, row)
                 print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
     if os.path.exists(args.out):
         print(summary(args.out))

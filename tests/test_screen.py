@@ -34,7 +34,7 @@ peers = _load("peers")
 def test_a_default_screen_run_is_the_peers_run():
     for problem in ("branin_noisy", "hartmann3"):
         p = peers.make_problem(problem, 4)
-        t = peers.run_gaitbo(p, 1, lqr_settings=False)
+        t = peers.run_gaitbo(p, 1)
         rec, best = screen.run(problem, 1, {}, n_iter=4)
         assert rec == t.regret[-1]
         assert best >= 0.0 and np.isfinite(best)
