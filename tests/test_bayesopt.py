@@ -313,3 +313,46 @@ def test_deterministic_objective_recommends_its_best_observation():
     x_rec, _, _ = opt.recommend()
     assert float(f(x_rec)) == min(ys)
     assert opt.model.output_transform_["kind"] == "log-log-tail"
+
+
+def _ramp_run(min_noise_variance, steps, journal=None):
+    """Asks of a run on a ramp whose minimum is a corner of the box (there the noise-free
+    model's acquisition minimum tends to sit on the evaluated corner)."""
+    opt = BayesOpt(
+        [(0.0, 1.0), (0.0, 1.0)],
+        n_init=3,
+        seed=5,
+        journal=journal,
+        min_noise_variance=min_noise_variance,
+        direct_evals_per_dim=60,
+    )
+    xs = []
+    for _ in range(steps):
+        x = opt.ask()
+        xs.append(np.asarray(x, dtype=float))
+        opt.tell(x, float(x[0] + 2.0 * x[1]))
+    return xs
+
+
+def _repeats(xs):
+    X = np.array(xs)
+    d = np.linalg.norm(X[:, None, :] - X[None, :, :], axis=-1)
+    return int(np.sum(d[np.triu_indices(len(X), 1)] < 1e-9))
+
+
+def test_deterministic_objective_never_repeats_a_point_and_resumes_exactly(tmp_path):
+    # With noise allowed, re-measuring the corner is legitimate, and this scenario does it.
+    assert _repeats(_ramp_run(1e-6, 25)) > 0
+    xs = _ramp_run(1e-14, 25)
+    assert _repeats(xs) == 0
+    # The skip (and its random fallback) is a function of the data: a resumed run asks the
+    # same points as the uninterrupted one.
+    path = tmp_path / "ramp.jsonl"
+    first = _ramp_run(1e-14, 15, journal=path)
+    opt = BayesOpt.resume(path)
+    rest = []
+    for _ in range(10):
+        x = opt.ask()
+        rest.append(np.asarray(x, dtype=float))
+        opt.tell(x, float(x[0] + 2.0 * x[1]))
+    np.testing.assert_array_equal(np.array(first + rest), np.array(xs))

@@ -189,7 +189,10 @@ class BayesOpt:
         objective (an analytic function, a noise-free simulation) ``1e-14`` lets the model
         interpolate and the search refine the optimum to many more digits (BENCHMARKS.md).
         At or below ``1e-10`` the objective counts as deterministic: :meth:`recommend`
-        returns the best observed point and ``"auto"`` uses the log-log tail.
+        returns the best observed point, ``"auto"`` uses the log-log tail, and :meth:`ask`
+        never repeats an evaluated or pending point (a candidate closer than 1e-3
+        length-scales to one is skipped for the next-best unless its posterior mean improves
+        on the best; nothing new is learned there).
     lengthscale_prior : {None, "dim-scaled"} or (median, log_std)
         Log-normal prior of the MAP fit on every length-scale, in unit-cube units (the box's
         side is 1). ``None``: the engine's default, median 0.5 and log std 1.

@@ -307,6 +307,19 @@ const PAR_LBFGS_MIN_N: usize = 100;
 const STREAM_DESIGN: u64 = 0x1000_0000;
 const STREAM_FIT: u64 = 0x2000_0000;
 const STREAM_RANDOM: u64 = 0x3000_0000;
+const STREAM_DUPLICATE: u64 = 0x4000_0000;
+
+/// With a deterministic objective, a candidate closer than this to an evaluated point (or a
+/// pending one), in length-scale units (`sqrt(sum(((u - x_i) / l_i)^2))`), is taken only if
+/// its posterior mean improves on the incumbent; otherwise the next-best candidate is. Why:
+/// that close to noise-free data the predictive std is too small (and too much round-off)
+/// to justify a trial by optimism, and the acquisition's minimum can then sit on an
+/// evaluated point: on Hartmann-6, 100 of 190 iterations went to re-evaluating one point on
+/// the box boundary, and 16 of 30 seeds ended in a local optimum (20 of 30 reach the global
+/// one with this rule; BENCHMARKS.md). A predicted improvement keeps the fine convergence
+/// next to the best point (a plain exclusion at this radius cost noise-free Branin two
+/// orders of magnitude of regret).
+pub const DUPLICATE_SCALED_DISTANCE: f64 = 1e-3;
 
 impl Optimizer {
     /// A new optimizer; draws the initial design from `cfg.seed`.
@@ -664,8 +677,21 @@ impl Optimizer {
         let best_obs = best
             .is_finite()
             .then(|| &self.xu[ib * self.d..(ib + 1) * self.d]);
-        let (u, acq) =
-            optimize_acquisition(gp, &self.cfg.acquisition, &ctx, &self.cfg.inner, best_obs)?;
+        // A deterministic objective learns nothing from a point it has already seen: the
+        // search then skips candidates that re-evaluate one without a predicted gain
+        // (`DUPLICATE_SCALED_DISTANCE`); the fallback random point comes from a stream fixed
+        // by the data count, so a resumed run asks the same.
+        let exclude = self
+            .deterministic()
+            .then(|| Rng::from_stream(self.cfg.seed, STREAM_DUPLICATE + t as u64));
+        let (u, acq) = optimize_acquisition(
+            gp,
+            &self.cfg.acquisition,
+            &ctx,
+            &self.cfg.inner,
+            best_obs,
+            exclude,
+        )?;
         let kappa = self.cfg.acquisition.kappa(&ctx);
         let mut ws = gp.workspace();
         let (mu, var) = gp.predict_one(&u, &mut ws);
@@ -814,6 +840,7 @@ fn optimize_acquisition(
     ctx: &AcqContext,
     inner: &InnerOptions,
     best_obs: Option<&[f64]>,
+    exclude: Option<Rng>,
 ) -> Result<(Vec<f64>, f64)> {
     let d = gp.dim();
     let unit = vec![(0.0, 1.0); d];
@@ -871,18 +898,42 @@ fn optimize_acquisition(
     } else {
         starts.iter().map(refine).collect()
     };
-    let mut best_u = dres.x.clone();
-    let mut best_v = dres.f;
-    for (x, f) in refined.into_iter().flatten() {
-        if f < best_v {
-            best_v = f;
-            best_u = x;
+    // DIRECT's answer first: on a tie it wins (a stable sort), as it always has.
+    let mut candidates = vec![(dres.x, dres.f)];
+    candidates.extend(refined.into_iter().flatten());
+    candidates.extend(dres.best);
+    for (x, _) in candidates.iter_mut() {
+        for v in x.iter_mut() {
+            *v = v.clamp(0.0, 1.0);
         }
     }
-    for v in best_u.iter_mut() {
-        *v = v.clamp(0.0, 1.0);
+    candidates.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let Some(mut rng) = exclude else {
+        return Ok(candidates.swap_remove(0));
+    };
+    let ls = gp.hyperparameters().lengthscales;
+    let mut ws = gp.workspace();
+    let mut informative = |u: &[f64]| {
+        let far = gp.x_train().chunks_exact(d).all(|x| {
+            let r2: f64 = u
+                .iter()
+                .zip(x)
+                .zip(&ls)
+                .map(|((a, b), l)| ((a - b) / l).powi(2))
+                .sum();
+            r2 >= DUPLICATE_SCALED_DISTANCE * DUPLICATE_SCALED_DISTANCE
+        });
+        far || gp.predict_mean(u, &mut ws) < ctx.best()
+    };
+    if let Some(i) = candidates.iter().position(|(u, _)| informative(u)) {
+        return Ok(candidates.swap_remove(i));
     }
-    Ok((best_u, best_v))
+    // Every candidate re-evaluates a point without a predicted gain: the model has nothing
+    // better to offer there, so explore (a uniform random point, scored for the report).
+    let u: Vec<f64> = (0..d).map(|_| rng.uniform()).collect();
+    let (mu, var) = gp.predict_one(&u, &mut ws);
+    let v = acq.value(ctx, mu, var);
+    Ok((u, v))
 }
 
 #[cfg(test)]
@@ -935,6 +986,53 @@ mod tests {
         let gp = noisy.gp.as_ref().unwrap();
         assert_eq!(r.index, noisy.best_posterior_mean(gp).0);
         assert_eq!(noisy.transform.kind(), OutputTransform::LogTail);
+    }
+
+    /// Smallest distance of `u` from the model's training inputs, in length-scale units.
+    fn scaled_gap(opt: &Optimizer, x: &[f64]) -> f64 {
+        let gp = opt.gp.as_ref().unwrap();
+        let ls = gp.hyperparameters().lengthscales;
+        let u = opt.to_unit(x);
+        gp.x_train()
+            .chunks_exact(opt.d)
+            .map(|p| {
+                u.iter()
+                    .zip(p)
+                    .zip(&ls)
+                    .map(|((a, b), l)| ((a - b) / l).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Count the suggestions (after the design) that re-evaluate a point of a linear ramp,
+    /// whose minimum is a corner of the box: the noise-free model's acquisition minimum then
+    /// sits on the evaluated corner.
+    fn ramp_duplicates(min_noise_variance: f64) -> usize {
+        let mut cfg = OptimizerConfig::new(vec![(0.0, 1.0), (0.0, 1.0)]);
+        cfg.n_init = 3;
+        cfg.seed = 5;
+        cfg.inner.direct_evals_per_dim = 60;
+        cfg.min_noise_variance = min_noise_variance;
+        let mut opt = Optimizer::new(cfg).unwrap();
+        let mut dups = 0;
+        for i in 0..25 {
+            let s = opt.ask(&[]).unwrap();
+            if i >= 3 && scaled_gap(&opt, &s.x) < DUPLICATE_SCALED_DISTANCE {
+                dups += 1;
+            }
+            opt.tell(&s.x, s.x[0] + 2.0 * s.x[1]).unwrap();
+        }
+        dups
+    }
+
+    #[test]
+    fn a_deterministic_objective_is_never_evaluated_twice_at_one_point() {
+        // With noise allowed, re-measuring the corner is legitimate (and happens here: the
+        // scenario does provoke duplicates); declared deterministic, it never does.
+        assert!(ramp_duplicates(1e-6) > 0);
+        assert_eq!(ramp_duplicates(1e-14), 0);
     }
 
     #[test]
