@@ -326,6 +326,10 @@ def _ramp_run(min_noise_variance, steps, journal=None):
         min_noise_variance=min_noise_variance,
         direct_evals_per_dim=60,
     )
+    return _ramp_steps(opt, steps)
+
+
+def _ramp_steps(opt, steps):
     xs = []
     for _ in range(steps):
         x = opt.ask()
@@ -349,10 +353,5 @@ def test_deterministic_objective_never_repeats_a_point_and_resumes_exactly(tmp_p
     # same points as the uninterrupted one.
     path = tmp_path / "ramp.jsonl"
     first = _ramp_run(1e-14, 15, journal=path)
-    opt = BayesOpt.resume(path)
-    rest = []
-    for _ in range(10):
-        x = opt.ask()
-        rest.append(np.asarray(x, dtype=float))
-        opt.tell(x, float(x[0] + 2.0 * x[1]))
+    rest = _ramp_steps(BayesOpt.resume(path), 10)
     np.testing.assert_array_equal(np.array(first + rest), np.array(xs))

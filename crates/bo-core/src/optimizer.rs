@@ -911,17 +911,11 @@ fn optimize_acquisition(
     let Some(mut rng) = exclude else {
         return Ok(candidates.swap_remove(0));
     };
-    let ls = gp.hyperparameters().lengthscales;
     let mut ws = gp.workspace();
     let mut informative = |u: &[f64]| {
         let far = gp.x_train().chunks_exact(d).all(|x| {
-            let r2: f64 = u
-                .iter()
-                .zip(x)
-                .zip(&ls)
-                .map(|((a, b), l)| ((a - b) / l).powi(2))
-                .sum();
-            r2 >= DUPLICATE_SCALED_DISTANCE * DUPLICATE_SCALED_DISTANCE
+            gp.kernel().scaled_sq_dist(u, x)
+                >= DUPLICATE_SCALED_DISTANCE * DUPLICATE_SCALED_DISTANCE
         });
         far || gp.predict_mean(u, &mut ws) < ctx.best()
     };
@@ -991,18 +985,10 @@ mod tests {
     /// Smallest distance of `u` from the model's training inputs, in length-scale units.
     fn scaled_gap(opt: &Optimizer, x: &[f64]) -> f64 {
         let gp = opt.gp.as_ref().unwrap();
-        let ls = gp.hyperparameters().lengthscales;
         let u = opt.to_unit(x);
         gp.x_train()
             .chunks_exact(opt.d)
-            .map(|p| {
-                u.iter()
-                    .zip(p)
-                    .zip(&ls)
-                    .map(|((a, b), l)| ((a - b) / l).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
+            .map(|p| gp.kernel().scaled_sq_dist(&u, p).sqrt())
             .fold(f64::INFINITY, f64::min)
     }
 
