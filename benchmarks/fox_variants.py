@@ -111,6 +111,7 @@ class Switch:
         opt.tell(x, y)
         if -y > WALK:
             from gaitbo import BayesOpt
+            from gaitbo.experiments.fox import LENGTHSCALE_PRIOR
 
             self.opt = BayesOpt(
                 opt.bounds,
@@ -120,7 +121,7 @@ class Switch:
                 direct_evals_per_dim=opt.direct_evals_per_dim,
                 lbfgs_starts=opt.lbfgs_starts,
                 output_transform=opt.output_transform,
-                lengthscale_prior=self.then,
+                lengthscale_prior=LENGTHSCALE_PRIOR if self.then is None else self.then,
                 prior_data=(np.asarray(opt.X), np.asarray(opt.y)),
             )
             return self.opt
@@ -178,7 +179,12 @@ def assess(x, n_runs: int) -> tuple[float, int]:
 def optimize(name: str, seed: int, evals: int):
     """Run variant ``name`` on ``seed``: ``(optimizer, observed speeds, first walk, wall s)``."""
     from gaitbo import BayesOpt, fox
-    from gaitbo.experiments.fox import KAPPA_SCALE, OUTPUT_TRANSFORM, evaluate
+    from gaitbo.experiments.fox import (
+        KAPPA_SCALE,
+        LENGTHSCALE_PRIOR,
+        OUTPUT_TRANSFORM,
+        evaluate,
+    )
 
     kw = dict(VARIANTS[name])
     make = kw.pop("strategy", None)
@@ -186,6 +192,7 @@ def optimize(name: str, seed: int, evals: int):
     settings = {
         "kappa_scale": KAPPA_SCALE,
         "output_transform": OUTPUT_TRANSFORM,
+        "lengthscale_prior": LENGTHSCALE_PRIOR,
         "n_init": 3,
         "seed": seed,
         "on_error": "penalize",

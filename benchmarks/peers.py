@@ -53,6 +53,7 @@ import numpy as np
 
 LIBRARIES = (
     "gaitbo",
+    "gaitbo-wide",
     "gaitbo-det",
     "gaitbo-lqr",
     "gaitbo-log-tail",
@@ -64,6 +65,10 @@ LIBRARIES = (
 # gaitbo's defaults with one output transform fixed instead of "auto" (BENCHMARKS.md, "Output
 # transform"); in the table, not in the figures.
 TRANSFORM_VARIANTS = {"gaitbo-log-tail": "log-tail", "gaitbo-log-log-tail": "log-log-tail"}
+# The length-scale prior of the defaults before session 7 (median 0.5, log std 1 in every
+# noise mode; BENCHMARKS.md, "Length-scale prior"): `gaitbo-wide` is the defaults with it, and
+# the transform variants above keep it (their rows were measured before the change).
+WIDE_PRIOR = (0.5, 1.0)
 LIMBO = ("branin", "goldstein_price", "six_hump_camel", "hartmann3", "hartmann6", "rastrigin4")
 NOISE_FRACTION = 0.05
 
@@ -182,6 +187,7 @@ LQR_SETTINGS: dict[str, Any] = {
     "output_transform": "log-log-tail",
     "direct_evals_per_dim": 500,
     "lbfgs_starts": 10,
+    "lengthscale_prior": WIDE_PRIOR,  # gaitbo lqr's (gaitbo.experiments.lqr.LENGTHSCALE_PRIOR)
 }
 
 
@@ -304,10 +310,15 @@ def run_egobox(p: Problem, seed: int) -> Tracker:
 
 RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
     "gaitbo": lambda p, s: run_gaitbo(p, s),
+    "gaitbo-wide": lambda p, s: run_gaitbo(p, s, {"lengthscale_prior": WIDE_PRIOR}),
     "gaitbo-det": lambda p, s: run_gaitbo(p, s, {"min_noise_variance": 1e-14}),
     "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, LQR_SETTINGS),
     **{
-        lib: (lambda p, s, tr=tr: run_gaitbo(p, s, {"output_transform": tr}))
+        lib: (
+            lambda p, s, tr=tr: run_gaitbo(
+                p, s, {"output_transform": tr, "lengthscale_prior": WIDE_PRIOR}
+            )
+        )
         for lib, tr in TRANSFORM_VARIANTS.items()
     },
     "egobox": run_egobox,

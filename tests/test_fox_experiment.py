@@ -193,3 +193,15 @@ def test_variants_benchmark_runs_and_replays_gaitbo_fox(tmp_path):
     _, recs = exp.run_bo(evals=6, seed=0)
     fox_row = next(r for r in rows if r["name"] == "fox")
     assert fox_row["best_obs"] == max(r["speed"] for r in recs)
+
+
+def test_gaitbo_fox_keeps_the_prior_its_docs_were_measured_with(tmp_path):
+    # The engine's noisy-mode default became (0.3, 0.5); Fox's measurements use (0.5, 1).
+    from gaitbo import BayesOpt
+    from gaitbo.experiments.fox import LENGTHSCALE_PRIOR, run_bo
+
+    assert LENGTHSCALE_PRIOR == (0.5, 1.0)
+    path = tmp_path / "fox.jsonl"
+    opt, _ = run_bo(evals=1, seed=0, journal=str(path))
+    assert opt.lengthscale_prior == [0.5, 1.0]
+    assert BayesOpt.resume(path).lengthscale_prior == [0.5, 1.0]

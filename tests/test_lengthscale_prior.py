@@ -66,3 +66,41 @@ def test_prior_is_recorded_in_the_journal_and_resumed(tmp_path):
     again = BayesOpt.resume(path)
     assert again.lengthscale_prior == [0.3, 0.5]
     np.testing.assert_array_equal(again.ask(), straight.ask())
+
+
+def _noisy_3d_lengthscales(prior, seed, n=40):
+    # One strong input and two weaker ones, noise std 0.3 (about a third of the signal's).
+    rng = np.random.default_rng(seed)
+    opt = BayesOpt([(0.0, 1.0)] * 3, n_init=n, seed=seed, lengthscale_prior=prior)
+    for _ in range(n):
+        x = opt.ask()
+        y = np.sin(6 * x[0]) + 0.4 * np.cos(5 * x[1]) + 0.4 * np.cos(5 * x[2])
+        opt.tell(x, float(y + 0.3 * rng.standard_normal()))
+    return opt.model.hyperparameters["lengthscales"]
+
+
+def test_the_default_is_narrow_under_noise_and_wide_when_deterministic():
+    # The default is exactly (0.3, 0.5) when the noise is estimated, (0.5, 1) when the
+    # objective is declared deterministic: the same asks as the explicit pairs.
+    def asks(**kw):
+        opt = BayesOpt([(0.0, 2.0)] * 2, n_init=3, seed=4, **kw)
+        xs = []
+        for _ in range(8):
+            x = opt.ask()
+            opt.tell(x, _smooth(x))
+            xs.append(x)
+        return np.array(xs)
+
+    np.testing.assert_array_equal(asks(), asks(lengthscale_prior=(0.3, 0.5)))
+    det = {"min_noise_variance": 1e-14}
+    np.testing.assert_array_equal(asks(**det), asks(lengthscale_prior=(0.5, 1.0), **det))
+    assert not np.array_equal(asks(), asks(lengthscale_prior=(0.5, 1.0)))
+
+
+def test_under_noise_the_default_keeps_weak_inputs_relevant():
+    # The failure the narrow default prevents: with the noise variance free, the wide prior
+    # lets the fit lengthen a weaker input's length-scale (explaining its effect as noise).
+    narrow = [_noisy_3d_lengthscales(None, s).max() for s in range(6)]
+    wide = [_noisy_3d_lengthscales((0.5, 1.0), s).max() for s in range(6)]
+    assert sum(n < w for n, w in zip(narrow, wide)) >= 4, (narrow, wide)
+    assert np.mean(narrow) < 0.85 * np.mean(wide), (narrow, wide)

@@ -102,3 +102,17 @@ def test_bad_settings_raise_value_error(tmp_path):
         lqr.main(["--runs", "1", "--evals", "10", "--n-init", "11", "--out", str(tmp_path)])
     with pytest.raises(ValueError, match="output_transform"):
         lqr.main(["--quick", "--output-transform", "nope", "--out", str(tmp_path)])
+
+
+def test_lengthscale_prior_flag(capsys):
+    parser = argparse.ArgumentParser()
+    lqr.add_parser(parser.add_subparsers())
+    assert parser.parse_args(["lqr"]).lengthscale_prior == lqr.LENGTHSCALE_PRIOR == (0.5, 1.0)
+    assert parser.parse_args(["lqr", "--lengthscale-prior", "0.3,0.5"]).lengthscale_prior == (
+        0.3,
+        0.5,
+    )
+    for bad in ["0.3", "0,1", "0.3,-1", "a,b"]:
+        with pytest.raises(SystemExit):
+            parser.parse_args(["lqr", "--lengthscale-prior", bad])
+        assert "--lengthscale-prior" in capsys.readouterr().err

@@ -195,7 +195,11 @@ class BayesOpt:
         on the best; nothing new is learned there).
     lengthscale_prior : {None, "dim-scaled"} or (median, log_std)
         Log-normal prior of the MAP fit on every length-scale, in unit-cube units (the box's
-        side is 1). ``None``: the engine's default, median 0.5 and log std 1.
+        side is 1). ``None``: the engine's default, which depends on the noise: median 0.3
+        and log std 0.5 when the noise is estimated (a length-scale beyond the box costs
+        several nats, so the fit does not explain an input's effect away as noise;
+        BENCHMARKS.md, "Length-scale prior"), median 0.5 and log std 1 for a deterministic
+        objective (``min_noise_variance <= 1e-10``).
         ``"dim-scaled"``: median ``exp(sqrt(2) + log(d) / 2)`` and log std ``sqrt(3)``
         (Hvarfner, Hellsten & Nardi, "Vanilla Bayesian optimization performs great in high
         dimensions", ICML 2024): smoother models, and less of the search spent at the box's

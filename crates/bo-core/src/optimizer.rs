@@ -24,7 +24,7 @@ use crate::direct::{self, DirectOptions, SelectionRule};
 use crate::error::{Error, Result};
 use crate::gp::{
     BatchWorkspace, FitOptions, GaussianProcess, HyperBounds, HyperPrior, Hyperparameters,
-    MeanFunction,
+    LogNormalPrior, MeanFunction,
 };
 use crate::kernel::KernelKind;
 use crate::lbfgs::{self, LbfgsOptions};
@@ -48,6 +48,27 @@ pub const DEFAULT_MIN_NOISE_VARIANCE: f64 = 1e-6;
 /// the log-log tail (its squeeze hurts only by skewing noise; measured in BENCHMARKS.md,
 /// "Output transform").
 pub const DETERMINISTIC_NOISE_VARIANCE: f64 = 1e-10;
+
+/// Length-scale prior of the MAP fit when the noise is estimated (the objective is not
+/// declared deterministic) and [`OptimizerConfig::lengthscale_prior`] is `None`: `log l ~
+/// N(log 0.3, 0.5²)` in unit-cube units, 95 % prior range 0.11–0.80.
+///
+/// Why narrower than [`HyperPrior::default`]'s `N(log 0.5, 1²)`: with the noise variance free,
+/// the MAP fit can explain the variation along an input as noise and give that input a
+/// length-scale of 1–3 box widths, and GP-UCB then stops searching along it (noisy
+/// Hartmann-6, seeds 0–3: 1–4 of the 6 inputs at 1.05–2.7 after 200 evaluations; BENCHMARKS.md
+/// "Length-scale prior"). Under this prior a length-scale of one box width costs 2.9 nats of
+/// log prior against the median (0.24 under the wide one), 2.7 widths 9.6 nats (1.4).
+/// Measured over 30 seeds against the wide prior: noisy Hartmann-6 median regret 0.089 vs
+/// 0.282 (runs above 0.5: 4 vs 12; below 0.1: 15 vs 3), the
+/// 8-D stochastic LQR 0.032 vs 0.045, noisy Six-hump camel and Hartmann-3 level or better,
+/// noisy Branin and Goldstein-Price worse (0.106 vs 0.078, 32 vs 27). A deterministic
+/// objective keeps the wide prior (its model cannot trade signal for noise, and its rows in
+/// BENCHMARKS.md were measured with it).
+pub const NOISY_LENGTHSCALE_PRIOR: LogNormalPrior = LogNormalPrior {
+    mean: -1.203_972_804_325_936_1, // ln 0.3 (f64), as `LogNormalPrior::with_median(0.3, 0.5)`
+    std: 0.5,
+};
 
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +110,14 @@ pub struct OptimizerConfig {
     /// GP kernel (default SE-ARD, the paper's).
     pub kernel: KernelKind,
     /// Hyperparameter prior for MAP (default [`HyperPrior::default`]); `None` = maximum likelihood.
+    /// Its `lengthscale` component is used only for a deterministic objective or when
+    /// [`OptimizerConfig::lengthscale_prior`] says so.
     pub prior: Option<HyperPrior>,
+    /// Prior on every log length-scale (unit-cube units), replacing `prior.lengthscale`.
+    /// `None` (default): [`NOISY_LENGTHSCALE_PRIOR`] when the noise is estimated, and
+    /// `prior.lengthscale` when the objective is declared deterministic
+    /// (`min_noise_variance <= DETERMINISTIC_NOISE_VARIANCE`). Ignored when `prior` is `None`.
+    pub lengthscale_prior: Option<LogNormalPrior>,
     /// Random restarts of the MAP fit in addition to the warm start, at a *full* refit
     /// (default 4). The MAP problem has local optima (e.g. a short length-scale that explains
     /// everything as signal vs. a long one that calls it noise); restarts drawn from the prior
@@ -141,6 +169,7 @@ impl OptimizerConfig {
             seed: 0,
             kernel: KernelKind::SeArd,
             prior: Some(HyperPrior::default()),
+            lengthscale_prior: None,
             restarts: 4,
             full_refit_every: 5,
             refit_every: 1,
@@ -201,6 +230,13 @@ impl OptimizerConfig {
         self.acquisition.validate()?;
         if let Some(p) = &self.prior {
             p.validate()?;
+        }
+        if let Some(l) = &self.lengthscale_prior {
+            HyperPrior {
+                lengthscale: *l,
+                ..HyperPrior::default()
+            }
+            .validate()?;
         }
         Ok(())
     }
@@ -505,7 +541,7 @@ impl Optimizer {
                 &self.xu[..n * self.d],
                 &w,
             )?;
-            gp.set_prior(self.cfg.prior)?;
+            gp.set_prior(self.map_prior())?;
             self.gp = Some(gp);
             self.n_in_gp = n;
         }
@@ -560,7 +596,7 @@ impl Optimizer {
                 lbfgs.max_iter = self.cfg.warm_refit_max_iter;
             }
             let opts = FitOptions {
-                prior: self.cfg.prior,
+                prior: self.map_prior(),
                 bounds: HyperBounds {
                     noise_variance: (
                         self.cfg.min_noise_variance,
@@ -729,6 +765,19 @@ impl Optimizer {
             }
         }
         best
+    }
+
+    /// The prior of the MAP fits: `cfg.prior` with the length-scale component of
+    /// [`OptimizerConfig::lengthscale_prior`] (module constant [`NOISY_LENGTHSCALE_PRIOR`]
+    /// when that is `None` and the noise is estimated).
+    pub fn map_prior(&self) -> Option<HyperPrior> {
+        let mut p = self.cfg.prior?;
+        match self.cfg.lengthscale_prior {
+            Some(l) => p.lengthscale = l,
+            None if !self.deterministic() => p.lengthscale = NOISY_LENGTHSCALE_PRIOR,
+            None => {}
+        }
+        Some(p)
     }
 
     /// Whether the configuration declares the objective deterministic
@@ -1011,6 +1060,44 @@ mod tests {
             opt.tell(&s.x, s.x[0] + 2.0 * s.x[1]).unwrap();
         }
         dups
+    }
+
+    #[test]
+    fn the_length_scale_prior_follows_the_noise_mode() {
+        let narrow = LogNormalPrior::with_median(0.3, 0.5);
+        assert_eq!(NOISY_LENGTHSCALE_PRIOR, narrow);
+        let wide = HyperPrior::default().lengthscale;
+        let prior_of = |cfg: OptimizerConfig| Optimizer::new(cfg).unwrap().map_prior();
+
+        // Noise estimated (the default floor): the narrow prior, the rest of `prior` kept.
+        let p = prior_of(config(0.0)).unwrap();
+        assert_eq!(p.lengthscale, narrow);
+        assert_eq!(p.noise_variance, HyperPrior::default().noise_variance);
+        // Declared deterministic: `prior.lengthscale` as configured.
+        let mut cfg = config(0.0);
+        cfg.min_noise_variance = 1e-14;
+        assert_eq!(prior_of(cfg).unwrap().lengthscale, wide);
+        // An explicit choice wins in either mode.
+        for floor in [1e-6, 1e-14] {
+            let mut cfg = config(0.0);
+            cfg.min_noise_variance = floor;
+            cfg.lengthscale_prior = Some(wide);
+            assert_eq!(prior_of(cfg).unwrap().lengthscale, wide);
+        }
+        // Maximum likelihood stays maximum likelihood.
+        let mut cfg = config(0.0);
+        cfg.prior = None;
+        assert!(prior_of(cfg).is_none());
+        // An invalid explicit prior is a typed error naming it.
+        let mut cfg = config(0.0);
+        cfg.lengthscale_prior = Some(LogNormalPrior {
+            mean: 0.0,
+            std: -1.0,
+        });
+        let Err(err) = Optimizer::new(cfg) else {
+            panic!("a negative std must be refused")
+        };
+        assert!(err.to_string().contains("prior"), "{err}");
     }
 
     #[test]

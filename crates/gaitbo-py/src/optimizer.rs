@@ -116,8 +116,8 @@ impl PyOptimizer {
         cfg.inner.direct_evals_per_dim = direct_evals_per_dim;
         cfg.inner.lbfgs_starts = lbfgs_starts;
         // Out-of-range values (median <= 0, log_std <= 0) fail the config's prior validation.
-        if let (Some((median, log_std)), Some(p)) = (lengthscale_prior, cfg.prior.as_mut()) {
-            p.lengthscale = LogNormalPrior::with_median(median, log_std);
+        if let Some((median, log_std)) = lengthscale_prior {
+            cfg.lengthscale_prior = Some(LogNormalPrior::with_median(median, log_std));
         }
         if !prior {
             cfg.prior = None;

@@ -39,6 +39,7 @@ __all__ = [
     "ASSESS_SEED",
     "CRITERIA",
     "KAPPA_SCALE",
+    "LENGTHSCALE_PRIOR",
     "DIRECT_EVALS_PER_DIM",
     "LBFGS_STARTS",
     "add_parser",
@@ -80,6 +81,13 @@ KAPPA_SCALE = 0.3
 """GP-UCB's ``nu`` for Fox (the engine's default is 0.1). Fox's objective is a plateau: about
 98% of the box falls at once (speed ~0.02 m/s). With 0.1, 4 of 10 seeds never found a walking
 gait in 100 evaluations; with 0.3, 9 of 10 did (docs/fox.md, "Exploration")."""
+
+LENGTHSCALE_PRIOR = (0.5, 1.0)
+"""Length-scale prior ``(median, log std)`` of Fox's MAP fits, unit-cube units: the wide prior
+every Fox measurement in docs/fox.md was made with. The engine's default for a noisy objective
+became ``(0.3, 0.5)`` in version 0.1's session 7 (better on noisy Hartmann-6 and the LQR,
+BENCHMARKS.md "Length-scale prior"); on Fox that prior measured 0.443 m/s median against
+0.494 over 30 seeds (docs/fox.md, variant ``fox_ls_0.3_narrow``), so Fox keeps this one."""
 
 DIRECT_EVALS_PER_DIM = 500
 """DIRECT budget of each acquisition search for Fox, per dimension (the engine's default is
@@ -215,6 +223,7 @@ def run_bo(
     direct_evals_per_dim: int = DIRECT_EVALS_PER_DIM,
     lbfgs_starts: int = LBFGS_STARTS,
     output_transform: str = OUTPUT_TRANSFORM,
+    lengthscale_prior: Any = LENGTHSCALE_PRIOR,
     criterion: str = "speed",
     journal: str | os.PathLike[str] | None = None,
     options: dict[str, Any] | None = None,
@@ -252,6 +261,7 @@ def run_bo(
             direct_evals_per_dim=direct_evals_per_dim,
             lbfgs_starts=lbfgs_starts,
             output_transform=output_transform,
+            lengthscale_prior=lengthscale_prior,
             n_init=n_init,
             seed=seed,
             journal=journal,
@@ -331,6 +341,7 @@ def refit_journal(
         names=fox.PARAMETER_NAMES,
         kernel=kernel,
         output_transform=OUTPUT_TRANSFORM,
+        lengthscale_prior=LENGTHSCALE_PRIOR,
     )
     vals = [criterion_value(r, criterion) for r in recs]
     n_ok = sum(v is not None for v in vals)

@@ -42,6 +42,12 @@ __all__ = ["add_parser", "run", "main", "run_one", "PAPER_TABLE1"]
 #: Table 1 of the paper (their matrices, which are not published, so compare gaps).
 PAPER_TABLE1 = {"analytic": (-5.57, 0.01), "bo": (-5.54, 0.01)}
 
+LENGTHSCALE_PRIOR = (0.5, 1.0)
+"""Length-scale prior ``(median, log std)`` of ``gaitbo lqr``'s MAP fits (``--lengthscale-prior``):
+the wide prior docs/lqr.md was measured with. The engine's default for a noisy objective is
+``(0.3, 0.5)`` since session 7 (BENCHMARKS.md, "Length-scale prior"; measured there with the
+engine's other defaults, not with ``gaitbo lqr``'s Matérn-5/2 and log-log tail)."""
+
 # Streams of the seed sequence of one run (see `_seeds`).
 _STREAM_EVALS, _STREAM_TEST_BO, _STREAM_TEST_ANALYTIC, _STREAM_OPTIMIZER = 0, 1, 2, 3
 
@@ -392,8 +398,29 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=10,
         help="BayesOpt lbfgs_starts (default 10; the engine's default is 5)",
     )
+    p.add_argument(
+        "--lengthscale-prior",
+        type=_prior_pair,
+        default=LENGTHSCALE_PRIOR,
+        metavar="MEDIAN,LOG_STD",
+        help="BayesOpt lengthscale_prior (default 0.5,1: the wide prior docs/lqr.md was "
+        "measured with; the engine's default for a noisy objective is 0.3,0.5)",
+    )
     p.set_defaults(func=run)
     return p
+
+
+def _prior_pair(text: str) -> tuple[float, float]:
+    """``"0.5,1"`` -> ``(0.5, 1.0)``: median and log std, both finite and > 0."""
+    try:
+        median, log_std = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"need MEDIAN,LOG_STD (two numbers), got {text!r}"
+        ) from None
+    if not (0 < median < float("inf") and 0 < log_std < float("inf")):
+        raise argparse.ArgumentTypeError(f"need MEDIAN > 0 and LOG_STD > 0, got {text!r}")
+    return (median, log_std)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -414,6 +441,7 @@ def run(args: argparse.Namespace) -> int:
         "direct_evals_per_dim": args.direct_evals_per_dim,
         "lbfgs_starts": args.lbfgs_starts,
         "kernel": args.kernel,
+        "lengthscale_prior": list(args.lengthscale_prior),
     }
     if args.kappa_scale is not None:
         options["kappa_scale"] = args.kappa_scale

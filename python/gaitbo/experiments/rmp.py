@@ -56,8 +56,16 @@ def optimize_weights(
         return rmp.objective(demo, channels, x.reshape(len(channels), nb))
 
     t0 = time.perf_counter()
-    # docs/rmp.md was measured with the log tail (the engine's default until "auto").
-    res = minimize(f, bounds, n_evals=int(n_evals), seed=int(seed), output_transform="log-tail")
+    # docs/rmp.md was measured with the log tail (the engine's default until "auto") and the
+    # wide length-scale prior (the engine's default for a noisy objective until session 7).
+    res = minimize(
+        f,
+        bounds,
+        n_evals=int(n_evals),
+        seed=int(seed),
+        output_transform="log-tail",
+        lengthscale_prior=(0.5, 1.0),
+    )
     wall = time.perf_counter() - t0
     mse = np.log(np.asarray(res.func_vals, dtype=float))
     # The objective is deterministic: keep the best evaluated weights.
