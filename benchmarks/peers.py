@@ -459,7 +459,10 @@ def report(out: str) -> str:
         fh.write(text + "\n")
     with open(os.path.join(out, "peers.json"), "w") as fh:
         json.dump({"summary": summary, "noise": noise}, fh, indent=1)
-    _figures(out, groups, problems, [lib for lib in libs if lib not in TRANSFORM_VARIANTS])
+    # The figures show the libraries as a user gets them; the variants of gaitbo's defaults
+    # (other transforms, the pre-session-7 prior) are in the table only.
+    hidden = {*TRANSFORM_VARIANTS, "gaitbo-wide"}
+    _figures(out, groups, problems, [lib for lib in libs if lib not in hidden])
     return text
 
 
