@@ -102,6 +102,18 @@ def _check_lengthscale_prior(value: Any) -> str | list[float] | None:
     return pair
 
 
+def _check_noise_prior(value: Any) -> list[float] | None:
+    if value is None:
+        return None
+    try:
+        pair = [float(v) for v in value]
+    except (TypeError, ValueError):
+        pair = []
+    if len(pair) != 2 or not all(math.isfinite(v) and v > 0 for v in pair):
+        raise ValueError(f"noise_prior: need None or (median > 0, log_std > 0), got {value!r}")
+    return pair
+
+
 def _lengthscale_prior_pair(value: str | list[float] | None, d: int) -> tuple[float, float] | None:
     """(median, log std) of the length-scale prior for the core, or None (its default)."""
     if value is None:
@@ -204,6 +216,11 @@ class BayesOpt:
         (Hvarfner, Hellsten & Nardi, "Vanilla Bayesian optimization performs great in high
         dimensions", ICML 2024): smoother models, and less of the search spent at the box's
         corners, as ``d`` grows. A pair gives the median and log std directly.
+    noise_prior : None or (median, log_std)
+        Log-normal prior of the MAP fit on the noise variance, in standardized output units
+        (the transformed observations have variance 1). ``None``: the engine's default,
+        median 1e-2 and log std 2 (wide: the data decide). A user who knows the measurement
+        noise (for example from repeated trials of one gait) can centre the prior on it.
     """
 
     def __init__(
@@ -230,6 +247,7 @@ class BayesOpt:
         lbfgs_starts: int = 5,
         min_noise_variance: float = 1e-6,
         lengthscale_prior: str | Sequence[float] | None = None,
+        noise_prior: Sequence[float] | None = None,
     ) -> None:
         self.bounds = _check_bounds(bounds)
         d = self.bounds.shape[0]
@@ -305,6 +323,7 @@ class BayesOpt:
             )
         self.min_noise_variance = float(min_noise_variance)
         self.lengthscale_prior = _check_lengthscale_prior(lengthscale_prior)
+        self.noise_prior = _check_noise_prior(noise_prior)
         if names is None:
             names = [f"x{i}" for i in range(d)]
         names = [str(n) for n in names]
@@ -330,6 +349,7 @@ class BayesOpt:
             lbfgs_starts=self.lbfgs_starts,
             min_noise_variance=self.min_noise_variance,
             lengthscale_prior=_lengthscale_prior_pair(self.lengthscale_prior, d),
+            noise_prior=None if self.noise_prior is None else tuple(self.noise_prior),
         )
         # Trials: id -> dict(x, source, status, y, ...). Pending ones wait for their tell.
         self._trials: dict[int, dict[str, Any]] = {}
@@ -384,6 +404,7 @@ class BayesOpt:
             "lbfgs_starts": self.lbfgs_starts,
             "min_noise_variance": self.min_noise_variance,
             "lengthscale_prior": self.lengthscale_prior,
+            "noise_prior": self.noise_prior,
         }
 
     def _header(self) -> dict[str, Any]:
@@ -718,6 +739,7 @@ def minimize(
     lbfgs_starts: int = 5,
     min_noise_variance: float = 1e-6,
     lengthscale_prior: str | Sequence[float] | None = None,
+    noise_prior: Sequence[float] | None = None,
     batch_size: int = 1,
     executor: Any = None,
     timeout: float | None = None,
@@ -778,6 +800,7 @@ def minimize(
             lbfgs_starts=lbfgs_starts,
             min_noise_variance=min_noise_variance,
             lengthscale_prior=lengthscale_prior,
+            noise_prior=noise_prior,
         )
     if batch_size > 1 or executor is not None or timeout is not None:
         return _parallel.minimize_parallel(

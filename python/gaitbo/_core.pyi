@@ -220,6 +220,7 @@ class Optimizer:
         prior: bool = True,
         min_noise_variance: float = 1e-6,
         lengthscale_prior: tuple[float, float] | None = None,
+        noise_prior: tuple[float, float] | None = None,
     ) -> None: ...
     @property
     def dim(self) -> int: ...

@@ -61,7 +61,7 @@ impl PyOptimizer {
         init="uniform", seed=0, kernel="se_ard", refit_every=1, restarts=4, full_refit_every=5,
         refit_growth=0.0, warm_refit_max_iter=0, kappa_scale=None,
         output_transform="auto", direct_evals_per_dim=250, lbfgs_starts=5, prior=true,
-        min_noise_variance=1e-6, lengthscale_prior=None))]
+        min_noise_variance=1e-6, lengthscale_prior=None, noise_prior=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         bounds: PyReadonlyArray2<'_, f64>,
@@ -84,6 +84,7 @@ impl PyOptimizer {
         prior: bool,
         min_noise_variance: f64,
         lengthscale_prior: Option<(f64, f64)>,
+        noise_prior: Option<(f64, f64)>,
     ) -> PyResult<Self> {
         let b = bounds_from(&bounds)?;
         let mut cfg = OptimizerConfig::new(b);
@@ -118,6 +119,10 @@ impl PyOptimizer {
         // Out-of-range values (median <= 0, log_std <= 0) fail the config's prior validation.
         if let Some((median, log_std)) = lengthscale_prior {
             cfg.lengthscale_prior = Some(LogNormalPrior::with_median(median, log_std));
+        }
+        // Out-of-range values fail the config's prior validation, as for the length-scales.
+        if let (Some((median, log_std)), Some(p)) = (noise_prior, cfg.prior.as_mut()) {
+            p.noise_variance = LogNormalPrior::with_median(median, log_std);
         }
         if !prior {
             cfg.prior = None;
