@@ -557,3 +557,16 @@ def test_prior_from_a_python_run_uses_its_y(tmp_path, space):
     # The new run's model holds the prior data: it recommends the best prior point.
     rec = json.loads(ok("status", "--journal", new, "--json"))["recommendation"]
     assert rec["trial"] is None and abs(rec["mean"] - 0.4) < 0.05  # speed = -cost
+
+
+def test_space_file_sets_the_priors_and_the_journal_keeps_them(tmp_path):
+    p = tmp_path / "space.toml"
+    p.write_text(SPACE + 'noise_prior = [0.001, 1.0]\nlengthscale_prior = [0.3, 0.5]\n')
+    journal = tmp_path / "trials.jsonl"
+    ok("suggest", "--space", p, "--journal", journal)
+    config = read_journal(journal).header["config"]
+    assert config["noise_prior"] == [0.001, 1.0]
+    assert config["lengthscale_prior"] == [0.3, 0.5]
+    p.write_text(SPACE + "noise_prior = [0.0, 1.0]\n")
+    r = lab("suggest", "--space", p, "--journal", tmp_path / "other.jsonl")
+    assert r.returncode != 0 and "noise_prior" in r.stderr, r.stderr

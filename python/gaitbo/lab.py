@@ -70,6 +70,9 @@ OPTIMIZER_KEYS: dict[str, tuple[type, ...]] = {
     "kernel": (str,),
     "refit_every": (int,),
     "on_error": (str,),
+    "min_noise_variance": (int, float),
+    "lengthscale_prior": (str, list),
+    "noise_prior": (list,),
 }
 DIRECTIONS = ("maximize", "minimize")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
