@@ -561,7 +561,7 @@ def test_prior_from_a_python_run_uses_its_y(tmp_path, space):
 
 def test_space_file_sets_the_priors_and_the_journal_keeps_them(tmp_path):
     p = tmp_path / "space.toml"
-    p.write_text(SPACE + 'noise_prior = [0.001, 1.0]\nlengthscale_prior = [0.3, 0.5]\n')
+    p.write_text(SPACE + "noise_prior = [0.001, 1.0]\nlengthscale_prior = [0.3, 0.5]\n")
     journal = tmp_path / "trials.jsonl"
     ok("suggest", "--space", p, "--journal", journal)
     config = read_journal(journal).header["config"]
