@@ -355,3 +355,21 @@ def test_deterministic_objective_never_repeats_a_point_and_resumes_exactly(tmp_p
     first = _ramp_run(1e-14, 15, journal=path)
     rest = _ramp_steps(BayesOpt.resume(path), 10)
     np.testing.assert_array_equal(np.array(first + rest), np.array(xs))
+
+
+def test_fig2_panels_share_the_functions_y_range(tmp_path):
+    # A band that explodes at the box's edge must not squash the function into a line: every
+    # panel shows the objective's and the data's range widened by half on each side.
+    from gaitbo.plotting import plot_1d_iterations
+
+    grid = np.linspace(0.0, 1.0, 50)
+    frames = [
+        {"grid": grid, "mean": np.sin(6 * grid), "std": np.where(grid > 0.9, 50.0, 0.1),
+         "X": [0.2, 0.5], "y": [np.sin(1.2), np.sin(3.0)], "next_x": 0.7, "iteration": k}
+        for k in (1, 2)
+    ]  # fmt: skip
+    fig = plot_1d_iterations(frames, lambda t: np.sin(6 * t), tmp_path / "fig2.png")
+    lo, hi = float(np.sin(6 * grid).min()), float(np.sin(6 * grid).max())
+    for ax in fig.axes[:2]:
+        np.testing.assert_allclose(ax.get_ylim(), (lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo)))
+    assert (tmp_path / "fig2.png").stat().st_size > 0

@@ -62,12 +62,24 @@ def plot_1d_iterations(
     """The paper's Fig. 2: one panel per iteration of a 1-D run.
 
     ``objective``, if given, is evaluated on each frame's grid (vectorized over a 1-D array) and
-    drawn as the red curve (the true, unknown function).
+    drawn as the red curve (the true, unknown function). Every panel has the same y-range: the
+    objective's and the observations' range with half its width added on either side, so the
+    panels compare at a glance; a band wider than that (far from the data, at the box's edge)
+    runs off the panel instead of squashing the function into a line.
     """
     plt = _pyplot()
     n = len(frames)
     if n == 0:
         raise ValueError("frames: need at least one frame, got 0")
+    seen = [np.asarray(fr["y"], dtype=float).ravel() for fr in frames]
+    if objective is not None:
+        seen += [np.asarray(objective(np.asarray(fr["grid"], dtype=float))) for fr in frames]
+    seen = np.concatenate(seen) if seen else np.array([])
+    seen = seen[np.isfinite(seen)]
+    ylim = None
+    if seen.size and np.ptp(seen) > 0:
+        lo, hi = float(seen.min()), float(seen.max())
+        ylim = (lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo))
     ncols = max(1, min(ncols, n))
     nrows = -(-n // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 2.8 * nrows), squeeze=False)
@@ -95,6 +107,8 @@ def plot_1d_iterations(
         )
         ax.set_xlabel(r"$\theta$")
         ax.set_ylabel(r"$f(\theta)$")
+        if ylim is not None:
+            ax.set_ylim(*ylim)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
