@@ -106,7 +106,9 @@ def test_under_noise_the_default_keeps_weak_inputs_relevant():
     assert np.mean(narrow) < 0.85 * np.mean(wide), (narrow, wide)
 
 
-@pytest.mark.parametrize("bad", ["wide", (0.0, 1.0), (1e-2,), (1e-2, -1.0), (math.nan, 1.0), 3.0])
+@pytest.mark.parametrize(
+    "bad", ["wide", "12", (0.0, 1.0), (1e-2,), (1e-2, -1.0), (math.nan, 1.0), 3.0]
+)
 def test_bad_noise_prior_names_the_argument(bad):
     with pytest.raises(ValueError, match="noise_prior"):
         BayesOpt([(0.0, 1.0)], seed=0, noise_prior=bad)

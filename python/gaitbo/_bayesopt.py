@@ -85,16 +85,24 @@ def _check_x(x: Any, d: int, bounds: np.ndarray, name: str = "x") -> np.ndarray:
 LENGTHSCALE_PRIORS = ("dim-scaled",)
 
 
+def _positive_pair(value: Any) -> list[float] | None:
+    """``value`` as two finite numbers > 0 (a prior's median and log std), else ``None``."""
+    if isinstance(value, str):  # iterating "12" would give (1, 2)
+        return None
+    try:
+        pair = [float(v) for v in value]
+    except (TypeError, ValueError):
+        return None
+    return pair if len(pair) == 2 and all(math.isfinite(v) and v > 0 for v in pair) else None
+
+
 def _check_lengthscale_prior(value: Any) -> str | list[float] | None:
     if value is None:
         return None
     if isinstance(value, str):
         return _check_choice("lengthscale_prior", value, LENGTHSCALE_PRIORS)
-    try:
-        pair = [float(v) for v in value]
-    except (TypeError, ValueError):
-        pair = []
-    if len(pair) != 2 or not all(math.isfinite(v) and v > 0 for v in pair):
+    pair = _positive_pair(value)
+    if pair is None:
         raise ValueError(
             f"lengthscale_prior: need None, 'dim-scaled' or (median > 0, log_std > 0), "
             f"got {value!r}"
@@ -105,11 +113,8 @@ def _check_lengthscale_prior(value: Any) -> str | list[float] | None:
 def _check_noise_prior(value: Any) -> list[float] | None:
     if value is None:
         return None
-    try:
-        pair = [float(v) for v in value]
-    except (TypeError, ValueError):
-        pair = []
-    if len(pair) != 2 or not all(math.isfinite(v) and v > 0 for v in pair):
+    pair = _positive_pair(value)
+    if pair is None:
         raise ValueError(f"noise_prior: need None or (median > 0, log_std > 0), got {value!r}")
     return pair
 

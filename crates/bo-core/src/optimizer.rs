@@ -232,11 +232,7 @@ impl OptimizerConfig {
             p.validate()?;
         }
         if let Some(l) = &self.lengthscale_prior {
-            HyperPrior {
-                lengthscale: *l,
-                ..HyperPrior::default()
-            }
-            .validate()?;
+            l.validate("lengthscale_prior")?;
         }
         Ok(())
     }

@@ -120,7 +120,6 @@ impl PyOptimizer {
         if let Some((median, log_std)) = lengthscale_prior {
             cfg.lengthscale_prior = Some(LogNormalPrior::with_median(median, log_std));
         }
-        // Out-of-range values fail the config's prior validation, as for the length-scales.
         if let (Some((median, log_std)), Some(p)) = (noise_prior, cfg.prior.as_mut()) {
             p.noise_variance = LogNormalPrior::with_median(median, log_std);
         }

@@ -412,15 +412,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _prior_pair(text: str) -> tuple[float, float]:
     """``"0.5,1"`` -> ``(0.5, 1.0)``: median and log std, both finite and > 0."""
-    try:
-        median, log_std = (float(v) for v in text.split(","))
-    except ValueError:
+    from gaitbo._bayesopt import _positive_pair
+
+    pair = _positive_pair(text.split(","))
+    if pair is None:
         raise argparse.ArgumentTypeError(
-            f"need MEDIAN,LOG_STD (two numbers), got {text!r}"
-        ) from None
-    if not (0 < median < float("inf") and 0 < log_std < float("inf")):
-        raise argparse.ArgumentTypeError(f"need MEDIAN > 0 and LOG_STD > 0, got {text!r}")
-    return (median, log_std)
+            f"need MEDIAN,LOG_STD (two finite numbers > 0), got {text!r}"
+        )
+    return (pair[0], pair[1])
 
 
 def run(args: argparse.Namespace) -> int:

@@ -158,7 +158,7 @@ impl LogNormalPrior {
         (c - 0.5 * z * z, -z / self.std)
     }
 
-    fn validate(&self, name: &'static str) -> Result<()> {
+    pub(crate) fn validate(&self, name: &'static str) -> Result<()> {
         if !(self.mean.is_finite() && self.std.is_finite() && self.std > 0.0) {
             return Err(Error::invalid(
                 name,
