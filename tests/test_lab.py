@@ -570,3 +570,9 @@ def test_space_file_sets_the_priors_and_the_journal_keeps_them(tmp_path):
     p.write_text(SPACE + "noise_prior = [0.0, 1.0]\n")
     r = lab("suggest", "--space", p, "--journal", tmp_path / "other.jsonl")
     assert r.returncode != 0 and "noise_prior" in r.stderr, r.stderr
+    p.write_text(SPACE + 'noise_prior = "low"\n')  # the declared low noise, by name
+    ok("suggest", "--space", p, "--journal", tmp_path / "low.jsonl")
+    assert read_journal(tmp_path / "low.jsonl").header["config"]["noise_prior"] == "low"
+    p.write_text(SPACE + 'noise_prior = "tiny"\n')
+    r = lab("suggest", "--space", p, "--journal", tmp_path / "tiny.jsonl")
+    assert r.returncode != 0 and "noise_prior" in r.stderr and "tiny" in r.stderr, r.stderr

@@ -137,3 +137,40 @@ def test_a_tight_noise_prior_pins_the_map_noise_and_is_journaled(tmp_path):
     again = BayesOpt.resume(path)
     assert again.noise_prior == [1e-3, 0.01]
     np.testing.assert_array_equal(again.ask(), pinned.ask())
+
+
+def _noisy_fit(noise_prior, sd, n, seed, journal=None):
+    rng = np.random.default_rng(seed)
+    opt = BayesOpt(
+        [(0.0, 2.0)] * 2, n_init=n, seed=seed + 3, noise_prior=noise_prior, journal=journal
+    )
+    for _ in range(n):
+        x = opt.ask()
+        opt.tell(x, _smooth(x) + sd * float(rng.standard_normal()))
+    return opt
+
+
+def test_noise_prior_low_is_the_documented_pair_and_is_journaled(tmp_path):
+    path = tmp_path / "j.jsonl"
+    low = _noisy_fit("low", 0.1, 20, 0, journal=path)
+    pair = _noisy_fit((1e-3, 0.5), 0.1, 20, 0)
+    again = BayesOpt.resume(path)
+    assert low.noise_prior == again.noise_prior == "low"
+    for key, value in pair.model.hyperparameters.items():
+        np.testing.assert_array_equal(low.model.hyperparameters[key], value)
+    x = pair.ask()
+    np.testing.assert_array_equal(low.ask(), x)
+    np.testing.assert_array_equal(again.ask(), x)
+    with pytest.raises(ValueError, match="noise_prior.*'quiet'"):
+        BayesOpt([(0.0, 1.0)], noise_prior="quiet")
+
+
+def test_noise_prior_low_is_wrong_for_a_noisy_objective():
+    # Why "low" is not the default (BENCHMARKS.md, "Declared low noise"): noise std 0.6 on a
+    # signal of std ~0.8, 25 points. The default prior finds a noise variance of the order of
+    # the truth (0.16-0.44 over seeds 0-9); "low" holds it at 1e-3 (at most 6e-3).
+    for seed in range(3):
+        free = _noisy_fit(None, 0.6, 25, seed).model.hyperparameters["noise_variance"]
+        low = _noisy_fit("low", 0.6, 25, seed).model.hyperparameters["noise_variance"]
+        assert free > 0.1, (seed, free)
+        assert low < 0.01, (seed, low)

@@ -83,6 +83,7 @@ def _check_x(x: Any, d: int, bounds: np.ndarray, name: str = "x") -> np.ndarray:
 
 
 LENGTHSCALE_PRIORS = ("dim-scaled",)
+NOISE_PRIORS = {"low": (1e-3, 0.5)}  # bo_core::optimizer::LOW_NOISE_PRIOR
 
 
 def _positive_pair(value: Any) -> list[float] | None:
@@ -110,13 +111,24 @@ def _check_lengthscale_prior(value: Any) -> str | list[float] | None:
     return pair
 
 
-def _check_noise_prior(value: Any) -> list[float] | None:
+def _check_noise_prior(value: Any) -> str | list[float] | None:
     if value is None:
         return None
+    if isinstance(value, str):
+        return _check_choice("noise_prior", value, tuple(NOISE_PRIORS))
     pair = _positive_pair(value)
     if pair is None:
-        raise ValueError(f"noise_prior: need None or (median > 0, log_std > 0), got {value!r}")
+        raise ValueError(
+            f"noise_prior: need None, 'low' or (median > 0, log_std > 0), got {value!r}"
+        )
     return pair
+
+
+def _noise_prior_pair(value: str | list[float] | None) -> tuple[float, float] | None:
+    """(median, log std) of the noise prior for the core, or None (its default)."""
+    if value is None:
+        return None
+    return NOISE_PRIORS[value] if isinstance(value, str) else (value[0], value[1])
 
 
 def _lengthscale_prior_pair(value: str | list[float] | None, d: int) -> tuple[float, float] | None:
@@ -224,8 +236,14 @@ class BayesOpt:
     noise_prior : None or (median, log_std)
         Log-normal prior of the MAP fit on the noise variance, in standardized output units
         (the transformed observations have variance 1). ``None``: the engine's default,
-        median 1e-2 and log std 2 (wide: the data decide). A user who knows the measurement
-        noise (for example from repeated trials of one gait) can centre the prior on it.
+        median 1e-2 and log std 2 (wide: the data decide). ``"low"``: median 1e-3 and log std
+        0.5, for a user who knows the noise std is a few percent of the spread of the
+        results: the fit then does not call structure noise (on noisy Rastrigin-4 and noisy
+        Branin it cut the median regret 2-3x), but it holds the noise estimate near 1e-3
+        even when the data say otherwise, so it is wrong for a noisy robot (BENCHMARKS.md,
+        "Declared low noise"). A user who knows the measurement noise (for example from
+        repeated trials of one gait) can centre the prior on it: a noise std of a fraction
+        ``r`` of the spread is a median of ``r**2``.
     """
 
     def __init__(
@@ -354,7 +372,7 @@ class BayesOpt:
             lbfgs_starts=self.lbfgs_starts,
             min_noise_variance=self.min_noise_variance,
             lengthscale_prior=_lengthscale_prior_pair(self.lengthscale_prior, d),
-            noise_prior=None if self.noise_prior is None else tuple(self.noise_prior),
+            noise_prior=_noise_prior_pair(self.noise_prior),
         )
         # Trials: id -> dict(x, source, status, y, ...). Pending ones wait for their tell.
         self._trials: dict[int, dict[str, Any]] = {}

@@ -72,7 +72,7 @@ OPTIMIZER_KEYS: dict[str, tuple[type, ...]] = {
     "on_error": (str,),
     "min_noise_variance": (int, float),
     "lengthscale_prior": (str, list),
-    "noise_prior": (list,),
+    "noise_prior": (str, list),
 }
 DIRECTIONS = ("maximize", "minimize")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")

@@ -70,6 +70,26 @@ pub const NOISY_LENGTHSCALE_PRIOR: LogNormalPrior = LogNormalPrior {
     std: 0.5,
 };
 
+/// A noise-variance prior for [`OptimizerConfig::noise_prior`] when the user knows the
+/// measurement noise is small: `log s_w² ~ N(log 1e-3, 0.5²)` in standardized output units
+/// (after the output transform), 95 % prior range 3.8e-4–2.7e-3, a noise std of 2–5 % of the
+/// output's spread (Python: `noise_prior="low"`).
+///
+/// Why it is not the default: it holds the noise estimate near 1e-3 against the data. With
+/// noise std 0.3 or 0.6 on a 2-D signal of std 0.8, after 25 points the MAP noise variance
+/// stayed at 1e-3–6e-3 in all of 10 seeds (the default prior `N(log 1e-2, 2²)`: 0.05–0.17
+/// and 0.16–0.44); after 100 points it recovered at std 0.3 but stayed below 3e-3 in 7 of
+/// 10 seeds at std 0.6. The model then interpolates the noise. Where the noise really is
+/// small it keeps the fit
+/// from calling structure noise: over 30 seeds of the peers protocol (noise std 5 % of the
+/// function's median above its minimum; BENCHMARKS.md, "Declared low noise") noisy
+/// Rastrigin-4 ended at a median regret of 7.6 against the default's 17.3 (lower in 26 of 30
+/// seeds), noisy Branin at 0.032 against 0.106.
+pub const LOW_NOISE_PRIOR: LogNormalPrior = LogNormalPrior {
+    mean: -6.907_755_278_982_137, // ln 1e-3 (f64), as `LogNormalPrior::with_median(1e-3, 0.5)`
+    std: 0.5,
+};
+
 /// Budgets of the acquisition optimizer (DIRECT, then L-BFGS-B).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InnerOptions {
@@ -118,6 +138,10 @@ pub struct OptimizerConfig {
     /// `prior.lengthscale` when the objective is declared deterministic
     /// (`min_noise_variance <= DETERMINISTIC_NOISE_VARIANCE`). Ignored when `prior` is `None`.
     pub lengthscale_prior: Option<LogNormalPrior>,
+    /// Prior on the log noise variance (standardized output units), replacing
+    /// `prior.noise_variance` (e.g. [`LOW_NOISE_PRIOR`] when the noise is known to be small).
+    /// `None` (default): `prior.noise_variance`. Ignored when `prior` is `None`.
+    pub noise_prior: Option<LogNormalPrior>,
     /// Random restarts of the MAP fit in addition to the warm start, at a *full* refit
     /// (default 4). The MAP problem has local optima (e.g. a short length-scale that explains
     /// everything as signal vs. a long one that calls it noise); restarts drawn from the prior
@@ -170,6 +194,7 @@ impl OptimizerConfig {
             kernel: KernelKind::SeArd,
             prior: Some(HyperPrior::default()),
             lengthscale_prior: None,
+            noise_prior: None,
             restarts: 4,
             full_refit_every: 5,
             refit_every: 1,
@@ -233,6 +258,9 @@ impl OptimizerConfig {
         }
         if let Some(l) = &self.lengthscale_prior {
             l.validate("lengthscale_prior")?;
+        }
+        if let Some(w) = &self.noise_prior {
+            w.validate("noise_prior")?;
         }
         Ok(())
     }
@@ -765,13 +793,17 @@ impl Optimizer {
 
     /// The prior of the MAP fits: `cfg.prior` with the length-scale component of
     /// [`OptimizerConfig::lengthscale_prior`] (module constant [`NOISY_LENGTHSCALE_PRIOR`]
-    /// when that is `None` and the noise is estimated).
+    /// when that is `None` and the noise is estimated) and the noise component of
+    /// [`OptimizerConfig::noise_prior`] when that is set.
     pub fn map_prior(&self) -> Option<HyperPrior> {
         let mut p = self.cfg.prior?;
         match self.cfg.lengthscale_prior {
             Some(l) => p.lengthscale = l,
             None if !self.deterministic() => p.lengthscale = NOISY_LENGTHSCALE_PRIOR,
             None => {}
+        }
+        if let Some(w) = self.cfg.noise_prior {
+            p.noise_variance = w;
         }
         Some(p)
     }
@@ -1094,6 +1126,33 @@ mod tests {
             panic!("a negative std must be refused")
         };
         assert!(err.to_string().contains("prior"), "{err}");
+    }
+
+    #[test]
+    fn an_explicit_noise_prior_replaces_only_the_noise_component() {
+        assert_eq!(LOW_NOISE_PRIOR, LogNormalPrior::with_median(1e-3, 0.5));
+        let default = HyperPrior::default();
+        let prior_of = |cfg: OptimizerConfig| Optimizer::new(cfg).unwrap().map_prior();
+        for floor in [1e-6, 1e-14] {
+            let mut cfg = config(0.0);
+            cfg.min_noise_variance = floor;
+            let before = prior_of(cfg.clone()).unwrap();
+            assert_eq!(before.noise_variance, default.noise_variance);
+            cfg.noise_prior = Some(LOW_NOISE_PRIOR);
+            let p = prior_of(cfg).unwrap();
+            assert_eq!(p.noise_variance, LOW_NOISE_PRIOR);
+            assert_eq!(p.lengthscale, before.lengthscale);
+            assert_eq!(p.signal_variance, before.signal_variance);
+        }
+        let mut cfg = config(0.0);
+        cfg.noise_prior = Some(LogNormalPrior {
+            mean: f64::NAN,
+            std: 1.0,
+        });
+        let Err(err) = Optimizer::new(cfg) else {
+            panic!("a NaN mean must be refused")
+        };
+        assert!(err.to_string().contains("noise_prior"), "{err}");
     }
 
     #[test]

@@ -120,8 +120,8 @@ impl PyOptimizer {
         if let Some((median, log_std)) = lengthscale_prior {
             cfg.lengthscale_prior = Some(LogNormalPrior::with_median(median, log_std));
         }
-        if let (Some((median, log_std)), Some(p)) = (noise_prior, cfg.prior.as_mut()) {
-            p.noise_variance = LogNormalPrior::with_median(median, log_std);
+        if let Some((median, log_std)) = noise_prior {
+            cfg.noise_prior = Some(LogNormalPrior::with_median(median, log_std));
         }
         if !prior {
             cfg.prior = None;
