@@ -166,6 +166,11 @@ VARIANTS: dict[str, dict] = {
         "lbfgs_starts": 10,
         "lengthscale_prior": (0.3, 0.5),
     },
+    "fox_noise_low": {  # noise_prior="low": the user declares the noise a few % of the spread
+        "direct_evals_per_dim": 500,
+        "lbfgs_starts": 10,
+        "noise_prior": "low",
+    },
 }
 
 

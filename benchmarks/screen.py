@@ -42,20 +42,29 @@ def run(
     return t.regret[-1], p.regret(t.best_x)
 
 
+PROTOCOL_FRACTION = peers.NOISE_FRACTION  # before --noise-fraction changes it
+
+
+def _fraction(row: dict[str, Any]) -> float:
+    """The run's noise fraction (rows written before the option existed used the protocol's)."""
+    return float(row.get("noise_fraction", PROTOCOL_FRACTION))
+
+
 def summary(path: str) -> str:
     """Median [q25, q75] of the recommended point's regret per variant and problem."""
-    rows: dict[tuple[str, int, str, str], list[float]] = {}
+    rows: dict[tuple[str, int, str, float, str], list[float]] = {}
     for r in peers.load_runs(path):
-        key = (r["problem"], r["n_iter"], r["design"], r["variant"])
+        key = (r["problem"], r["n_iter"], r["design"], _fraction(r), r["variant"])
         rows.setdefault(key, []).append(r["regret"])
     out = [
-        "| problem | iterations | design | variant | seeds | regret median [q25, q75] |",
-        "|---|---|---|---|---|---|",
+        "| problem | iterations | design | noise fraction | variant | seeds "
+        "| regret median [q25, q75] |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for (prob, n_iter, design, var), v in sorted(rows.items()):
+    for (prob, n_iter, design, frac, var), v in sorted(rows.items()):
         q25, q50, q75 = peers._q(v)
         out.append(
-            f"| {prob} | {n_iter} | {design} | {var} | {len(v)} | "
+            f"| {prob} | {n_iter} | {design} | {frac:g} | {var} | {len(v)} | "
             f"{q50:.3g} [{q25:.3g}, {q75:.3g}] |"
         )
     return "\n".join(out)
@@ -73,8 +82,17 @@ def main(argv: list[str] | None = None) -> int:
         default="peers",
         help="initial points: peers.py's (default) or BayesOpt's own",
     )
+    ap.add_argument(
+        "--noise-fraction",
+        type=float,
+        default=PROTOCOL_FRACTION,
+        help="noise std of the noisy problems as a fraction of (median of f - f_opt) "
+        f"(default {PROTOCOL_FRACTION}, the peers protocol)",
+    )
     ap.add_argument("--out", default="results/bench/screen.jsonl")
     args = ap.parse_args(argv)
+    if not 0.0 < args.noise_fraction < 10.0:
+        raise SystemExit(f"--noise-fraction: need 0 < value < 10, got {args.noise_fraction}")
     try:
         variants = json.loads(args.variants)
     except json.JSONDecodeError as e:
@@ -94,22 +112,27 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"--problems: unknown problem {prob!r}; choose {peers.all_problems()}")
     seeds = peers._parse_seeds(args.seeds)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    fraction = args.noise_fraction
     done = {
-        (r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"])
+        (r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"], _fraction(r))
         for r in peers.load_runs(args.out)
     }
-    for prob in problems:
-        n_iter = peers.make_problem(prob, args.iters).n_iter
-        for name, options in variants.items():
-            for s in seeds:
-                if (name, prob, s, n_iter, args.design) in done:
-                    continue
-                rec, best = run(prob, s, options, n_iter, args.design)
-                row = {"variant": name, "options": options, "problem": prob, "seed": s}
-                row |= {"n_iter": n_iter, "design": args.design}
-                row |= {"regret": rec, "regret_best_observed": best}
-                peers.append_run(args.out, row)
-                print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
+    peers.NOISE_FRACTION = fraction  # read by peers.noise_std when a problem is made
+    try:
+        for prob in problems:
+            n_iter = peers.make_problem(prob, args.iters).n_iter
+            for name, options in variants.items():
+                for s in seeds:
+                    if (name, prob, s, n_iter, args.design, fraction) in done:
+                        continue
+                    rec, best = run(prob, s, options, n_iter, args.design)
+                    row = {"variant": name, "options": options, "problem": prob, "seed": s}
+                    row |= {"n_iter": n_iter, "design": args.design, "noise_fraction": fraction}
+                    row |= {"regret": rec, "regret_best_observed": best}
+                    peers.append_run(args.out, row)
+                    print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
+    finally:
+        peers.NOISE_FRACTION = PROTOCOL_FRACTION
     if os.path.exists(args.out):
         print(summary(args.out))
     return 0

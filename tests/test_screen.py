@@ -75,9 +75,25 @@ def test_main_appends_resumes_and_summarizes(tmp_path, capsys):
         ("ks1", 1),
     ]
     assert all(r["n_iter"] == 2 and r["design"] == "peers" for r in rows)
-    assert "| branin | 2 | peers | ks1 | 2 |" in capsys.readouterr().out
+    assert "| branin | 2 | peers | 0.05 | ks1 | 2 |" in capsys.readouterr().out
     assert screen.main(argv) == 0  # everything is done: nothing is run or appended twice
     assert len(out.read_text().splitlines()) == 4
+
+
+def test_noise_fraction_is_recorded_and_scales_the_noise(tmp_path, capsys):
+    out = tmp_path / "s.jsonl"
+    argv = ["--variants", '{"default": {}}', "--problems", "branin_noisy", "--seeds", "0-0"]
+    argv += ["--iters", "2", "--out", str(out)]
+    assert screen.main(argv) == 0
+    assert screen.main([*argv, "--noise-fraction", "0.2"]) == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r["noise_fraction"] for r in rows] == [0.05, 0.2]  # a separate run, not "done"
+    assert rows[0]["regret"] != rows[1]["regret"]
+    assert "| branin_noisy | 2 | peers | 0.2 | default | 1 |" in capsys.readouterr().out
+    # The module's fraction is restored: the next peers problem has the protocol's noise.
+    assert screen.peers.NOISE_FRACTION == screen.PROTOCOL_FRACTION == 0.05
+    with pytest.raises(SystemExit, match="--noise-fraction.*-1"):
+        screen.main([*argv, "--noise-fraction", "-1"])
 
 
 @pytest.mark.parametrize(
