@@ -18,7 +18,10 @@ Peers run with their defaults; gaitbo with its defaults, on the noise-free funct
 egobox assumes by default), and on the LQR also with the settings of
 ``gaitbo lqr`` (Matern-5/2, ``log-log-tail``, a larger acquisition search; docs/lqr.md).
 ``gaitbo-log-tail`` and ``gaitbo-log-log-tail`` are the defaults with the output transform
-fixed instead of ``"auto"`` (in the table only, not in the figures).
+fixed instead of ``"auto"`` (in the table only, not in the figures). ``gaitbo-lownoise``
+(noisy problems and the LQR) adds ``noise_prior="low"``: the user declares the measurement
+noise small (a std of a few percent of the spread of the results), as ``gaitbo-det`` declares
+it absent.
 
 Noise of the noisy versions: sigma = 5 % of (median of f over the box - f_opt), the median
 from 4,096 uniform points with a fixed seed (the values are printed in the report).
@@ -55,6 +58,7 @@ LIBRARIES = (
     "gaitbo",
     "gaitbo-wide",
     "gaitbo-det",
+    "gaitbo-lownoise",
     "gaitbo-lqr",
     "gaitbo-log-tail",
     "gaitbo-log-log-tail",
@@ -312,6 +316,7 @@ RUNNERS: dict[str, Callable[[Problem, int], Tracker]] = {
     "gaitbo": lambda p, s: run_gaitbo(p, s),
     "gaitbo-wide": lambda p, s: run_gaitbo(p, s, {"lengthscale_prior": WIDE_PRIOR}),
     "gaitbo-det": lambda p, s: run_gaitbo(p, s, {"min_noise_variance": 1e-14}),
+    "gaitbo-lownoise": lambda p, s: run_gaitbo(p, s, {"noise_prior": "low"}),
     "gaitbo-lqr": lambda p, s: run_gaitbo(p, s, LQR_SETTINGS),
     **{
         lib: (
@@ -369,6 +374,8 @@ def _version(lib: str) -> str:
         "gaitbo": "gaitbo",
         "gaitbo-lqr": "gaitbo",
         "gaitbo-det": "gaitbo",
+        "gaitbo-wide": "gaitbo",
+        "gaitbo-lownoise": "gaitbo",
         **{lib: "gaitbo" for lib in TRANSFORM_VARIANTS},
         "egobox": "egobox",
         "skopt": "scikit-optimize",
@@ -474,6 +481,7 @@ COLORS = {
     "gaitbo": "#1f77b4",
     "gaitbo-lqr": "#17becf",
     "gaitbo-det": "#ff7f0e",
+    "gaitbo-lownoise": "#8c564b",
     "egobox": "#d62728",
     "skopt": "#2ca02c",
     "bayes_opt": "#9467bd",
@@ -596,6 +604,8 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             if lib == "gaitbo-det" and (prob == "lqr" or prob.endswith("_noisy")):
                 continue  # the deterministic setting is for noise-free objectives only
+            if lib == "gaitbo-lownoise" and not (prob == "lqr" or prob.endswith("_noisy")):
+                continue  # the declared low noise is for measured objectives only
             for s in seeds:
                 if (lib, prob, s, n_iter) not in done:
                     todo.append((lib, prob, s))
