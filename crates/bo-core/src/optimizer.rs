@@ -80,11 +80,10 @@ pub const NOISY_LENGTHSCALE_PRIOR: LogNormalPrior = LogNormalPrior {
 /// stayed at 1e-3–6e-3 in all of 10 seeds (the default prior `N(log 1e-2, 2²)`: 0.05–0.17
 /// and 0.16–0.44); after 100 points it recovered at std 0.3 but stayed below 3e-3 in 7 of
 /// 10 seeds at std 0.6. The model then interpolates the noise. Where the noise really is
-/// small it keeps the fit
-/// from calling structure noise: over 30 seeds of the peers protocol (noise std 5 % of the
-/// function's median above its minimum; BENCHMARKS.md, "Declared low noise") noisy
-/// Rastrigin-4 ended at a median regret of 7.6 against the default's 17.3 (lower in 26 of 30
-/// seeds), noisy Branin at 0.032 against 0.106.
+/// small it keeps the fit from calling structure noise: over 30 seeds of the peers protocol
+/// (noise std 5 % of the function's median above its minimum; BENCHMARKS.md, "Declared low
+/// noise") noisy Rastrigin-4 ended at a median regret of 7.6 against the default's 17.3
+/// (lower in 26 of 30 seeds), noisy Branin at 0.032 against 0.106.
 pub const LOW_NOISE_PRIOR: LogNormalPrior = LogNormalPrior {
     mean: -6.907_755_278_982_137, // ln 1e-3 (f64), as `LogNormalPrior::with_median(1e-3, 0.5)`
     std: 0.5,
