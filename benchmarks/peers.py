@@ -115,17 +115,21 @@ def _testfn(name: str):
     return testfns.get("rastrigin", 4) if name == "rastrigin4" else testfns.get(name)
 
 
-def noise_std(name: str) -> float:
-    """sigma of the noisy version of limbo function ``name`` (see the module docstring)."""
+def noise_std(name: str, fraction: float = NOISE_FRACTION) -> float:
+    """sigma of the noisy version of limbo function ``name`` (see the module docstring):
+    ``fraction`` of (median of f over the box - f_opt), the protocol's 5 % by default."""
     f = _testfn(name)
     b = np.asarray(f.bounds)
     u = np.random.default_rng(12345).uniform(b[:, 0], b[:, 1], size=(4096, b.shape[0]))
     med = float(np.median([f(x) for x in u]))
-    return NOISE_FRACTION * (med - float(f.f_opt))
+    return fraction * (med - float(f.f_opt))
 
 
-def make_problem(name: str, n_iter: int | None = None) -> Problem:
-    """``branin`` ... ``rastrigin4``, ``<name>_noisy``, or ``lqr``."""
+def make_problem(
+    name: str, n_iter: int | None = None, noise_fraction: float = NOISE_FRACTION
+) -> Problem:
+    """``branin`` ... ``rastrigin4``, ``<name>_noisy`` (noise std ``noise_fraction`` of the
+    median's gap to the optimum, :func:`noise_std`), or ``lqr``."""
     if name == "lqr":
         from gaitbo.problems import StochasticLQR
 
@@ -151,7 +155,7 @@ def make_problem(name: str, n_iter: int | None = None) -> Problem:
         n_iter=190 if n_iter is None else n_iter,
         truth=lambda x, f=f: float(f(np.asarray(x, dtype=float))),
         f_opt=float(f.f_opt),
-        noise=noise_std(base) if name.endswith("_noisy") else 0.0,
+        noise=noise_std(base, noise_fraction) if name.endswith("_noisy") else 0.0,
     )
 
 
@@ -602,9 +606,10 @@ def main(argv: list[str] | None = None) -> int:
         for lib in libs:
             if lib == "gaitbo-lqr" and prob != "lqr":
                 continue
-            if lib == "gaitbo-det" and (prob == "lqr" or prob.endswith("_noisy")):
+            measured = prob == "lqr" or prob.endswith("_noisy")
+            if lib == "gaitbo-det" and measured:
                 continue  # the deterministic setting is for noise-free objectives only
-            if lib == "gaitbo-lownoise" and not (prob == "lqr" or prob.endswith("_noisy")):
+            if lib == "gaitbo-lownoise" and not measured:
                 continue  # the declared low noise is for measured objectives only
             for s in seeds:
                 if (lib, prob, s, n_iter) not in done:

@@ -32,22 +32,21 @@ def run(
     options: dict[str, Any],
     n_iter: int | None = None,
     design: str = "peers",
+    noise_fraction: float = peers.NOISE_FRACTION,
 ) -> tuple[float, float]:
     """Regret at the recommended and at the best observed point after the budget (the
     problem's, or ``n_iter`` iterations after the initial points) of ``peers.run_gaitbo``.
     ``design="peers"``: the initial points of ``peers.py`` (shared with the peers);
-    ``"engine"``: ``BayesOpt``'s own initial design, as ``gaitbo.minimize`` runs it."""
-    p = peers.make_problem(problem, n_iter)
+    ``"engine"``: ``BayesOpt``'s own initial design, as ``gaitbo.minimize`` runs it.
+    ``noise_fraction``: of the noisy problems (``peers.make_problem``)."""
+    p = peers.make_problem(problem, n_iter, noise_fraction)
     t = peers.run_gaitbo(p, seed, options, design)
     return t.regret[-1], p.regret(t.best_x)
 
 
-PROTOCOL_FRACTION = peers.NOISE_FRACTION  # before --noise-fraction changes it
-
-
 def _fraction(row: dict[str, Any]) -> float:
     """The run's noise fraction (rows written before the option existed used the protocol's)."""
-    return float(row.get("noise_fraction", PROTOCOL_FRACTION))
+    return float(row.get("noise_fraction", peers.NOISE_FRACTION))
 
 
 def summary(path: str) -> str:
@@ -85,9 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--noise-fraction",
         type=float,
-        default=PROTOCOL_FRACTION,
+        default=peers.NOISE_FRACTION,
         help="noise std of the noisy problems as a fraction of (median of f - f_opt) "
-        f"(default {PROTOCOL_FRACTION}, the peers protocol)",
+        f"(default {peers.NOISE_FRACTION}, the peers protocol)",
     )
     ap.add_argument("--out", default="results/bench/screen.jsonl")
     args = ap.parse_args(argv)
@@ -117,22 +116,18 @@ def main(argv: list[str] | None = None) -> int:
         (r["variant"], r["problem"], r["seed"], r["n_iter"], r["design"], _fraction(r))
         for r in peers.load_runs(args.out)
     }
-    peers.NOISE_FRACTION = fraction  # read by peers.noise_std when a problem is made
-    try:
-        for prob in problems:
-            n_iter = peers.make_problem(prob, args.iters).n_iter
-            for name, options in variants.items():
-                for s in seeds:
-                    if (name, prob, s, n_iter, args.design, fraction) in done:
-                        continue
-                    rec, best = run(prob, s, options, n_iter, args.design)
-                    row = {"variant": name, "options": options, "problem": prob, "seed": s}
-                    row |= {"n_iter": n_iter, "design": args.design, "noise_fraction": fraction}
-                    row |= {"regret": rec, "regret_best_observed": best}
-                    peers.append_run(args.out, row)
-                    print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
-    finally:
-        peers.NOISE_FRACTION = PROTOCOL_FRACTION
+    for prob in problems:
+        n_iter = peers.make_problem(prob, args.iters).n_iter
+        for name, options in variants.items():
+            for s in seeds:
+                if (name, prob, s, n_iter, args.design, fraction) in done:
+                    continue
+                rec, best = run(prob, s, options, n_iter, args.design, fraction)
+                row = {"variant": name, "options": options, "problem": prob, "seed": s}
+                row |= {"n_iter": n_iter, "design": args.design, "noise_fraction": fraction}
+                row |= {"regret": rec, "regret_best_observed": best}
+                peers.append_run(args.out, row)
+                print(f"{name} {prob} seed {s}: regret {rec:.3g}", flush=True)
     if os.path.exists(args.out):
         print(summary(args.out))
     return 0

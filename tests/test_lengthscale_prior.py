@@ -119,19 +119,9 @@ def test_bad_noise_prior_names_the_argument(bad):
 def test_a_tight_noise_prior_pins_the_map_noise_and_is_journaled(tmp_path):
     # Noisy data (std 0.3 on a signal of std ~0.8): the default prior lets the data choose a
     # noise variance well above 1e-3; a prior of log std 0.01 around 1e-3 holds it there.
-    def fit(noise_prior, journal=None):
-        rng = np.random.default_rng(0)
-        opt = BayesOpt(
-            [(0.0, 2.0)] * 2, n_init=25, seed=3, noise_prior=noise_prior, journal=journal
-        )
-        for _ in range(25):
-            x = opt.ask()
-            opt.tell(x, _smooth(x) + 0.3 * float(rng.standard_normal()))
-        return opt
-
-    free = fit(None).model.hyperparameters["noise_variance"]
+    free = _noisy_fit(None, 0.3, 25, 0).model.hyperparameters["noise_variance"]
     path = tmp_path / "j.jsonl"
-    pinned = fit((1e-3, 0.01), journal=path)
+    pinned = _noisy_fit((1e-3, 0.01), 0.3, 25, 0, journal=path)
     assert pinned.model.hyperparameters["noise_variance"] == pytest.approx(1e-3, rel=0.05)
     assert free > 1e-2, free
     again = BayesOpt.resume(path)

@@ -90,8 +90,8 @@ def test_noise_fraction_is_recorded_and_scales_the_noise(tmp_path, capsys):
     assert [r["noise_fraction"] for r in rows] == [0.05, 0.2]  # a separate run, not "done"
     assert rows[0]["regret"] != rows[1]["regret"]
     assert "| branin_noisy | 2 | peers | 0.2 | default | 1 |" in capsys.readouterr().out
-    # The module's fraction is restored: the next peers problem has the protocol's noise.
-    assert screen.peers.NOISE_FRACTION == screen.PROTOCOL_FRACTION == 0.05
+    # The fraction is an argument, not module state: the protocol's is untouched.
+    assert screen.peers.NOISE_FRACTION == 0.05
     with pytest.raises(SystemExit, match="--noise-fraction.*-1"):
         screen.main([*argv, "--noise-fraction", "-1"])
 
