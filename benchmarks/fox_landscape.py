@@ -11,7 +11,7 @@ Two measurements, both on fresh noise seeds no optimization uses:
   box with full extend duties), each parameter alone is swept over its range (11 values,
   eq. 13 over ``--sweep-runs`` runs): how far the fast island reaches along each axis.
 
-    python benchmarks/fox_landscape.py --out results/bench/fox_landscape   # ~6 min, 2 cores
+    python benchmarks/fox_landscape.py --out results/bench/fox_landscape   # ~2 min, 2 cores
 
 Writes ``fox_landscape.{json,md}`` to ``--out``.
 """
@@ -90,9 +90,10 @@ def main(argv=None) -> int:
         "sweep": sweep,
         "seconds": {"volume": t_volume, "total": time.perf_counter() - t0},
     }
+    md = report(res, fox.PARAMETER_NAMES)
     (args.out / "fox_landscape.json").write_text(json.dumps(res, indent=1))
-    (args.out / "fox_landscape.md").write_text(report(res, fox.PARAMETER_NAMES))
-    print(report(res, fox.PARAMETER_NAMES))
+    (args.out / "fox_landscape.md").write_text(md)
+    print(md, end="")
     return 0
 
 

@@ -41,7 +41,7 @@ def test_small_run_is_consistent(tmp_path):
     # Each top gait's one-run speed is counted under every threshold below it.
     for thr, c in zip(landscape.THRESHOLDS, counts):
         assert c >= sum(o > thr for o in one_run)
-    # Every sweep holds the other seven parameters at the centre and covers its bounds.
+    # Every sweep covers its parameter's bounds in 11 points.
     from gaitbo import fox
 
     for j, name in enumerate(fox.PARAMETER_NAMES):
