@@ -423,33 +423,97 @@ def run_baseline(
 # --------------------------------------------------------------------------- figures
 
 
-def plot_fig8(records: Sequence[dict[str, Any]], path: str | os.PathLike[str], n_init: int):
-    """The paper's Fig. 8: average walking speed of every evaluation (red) with the model's
-    predicted 95% band at the chosen gait (blue); the initial random evaluations are grey."""
+def fig8_data(
+    records: Sequence[dict[str, Any]], journal: str | os.PathLike[str] | None = None
+) -> dict[str, np.ndarray]:
+    """The numbers Fig. 8 draws, one entry per evaluation in evaluation order: ``speed`` (m/s,
+    measured), ``init`` (True for the random initial gaits), and the 95% interval the model
+    predicted for the measurement before the evaluation, ``lower``/``upper`` (m/s; NaN for the
+    initial gaits), with ``band`` saying which interval it is.
+
+    With ``journal`` (the run's journal) the interval is the model's *predictive* interval of
+    the measurement, its noise included (:func:`gaitbo.dashboard.one_step_predictions`, which
+    rebuilds each step's model from the journal); without, only the band of the latent mean
+    speed recorded in ``records`` (``pred_mean``/``pred_std``) is available.
+    """
+    speed = np.array([r["speed"] for r in records], dtype=float)
+    init = np.array([r.get("source") == "init" for r in records])
+    if journal is not None:
+        from gaitbo.dashboard import one_step_predictions
+
+        preds = one_step_predictions(journal)
+        trials = read_journal(journal).in_tell_order
+        if len(trials) != len(records):
+            raise ValueError(
+                f"journal: {journal} has {len(trials)} finished trials, records {len(records)}"
+            )
+        mean = np.full(len(trials), math.nan)
+        sd = np.full(len(trials), math.nan)
+        for k, t in enumerate(trials):
+            p = preds.get(t.id)
+            if p is not None:
+                mean[k], sd[k] = -p["mean"], p["std_meas"]
+        band = "predictive"
+    else:
+        mean = -np.array([r.get("pred_mean", math.nan) for r in records], dtype=float)
+        sd = np.array([r.get("pred_std", math.nan) for r in records], dtype=float)
+        band = "latent"
+    mean[init], sd[init] = math.nan, math.nan
+    z95 = 1.959963984540054
+    return {
+        "speed": speed,
+        "init": init,
+        "mean": mean,
+        "lower": mean - z95 * sd,
+        "upper": mean + z95 * sd,
+        "band": np.array(band),
+    }
+
+
+def plot_fig8(
+    records: Sequence[dict[str, Any]],
+    path: str | os.PathLike[str],
+    n_init: int,
+    journal: str | os.PathLike[str] | None = None,
+):
+    """The paper's Fig. 8: the measured walking speed of every evaluation (red) with the 95%
+    interval the model predicted for that measurement before the evaluation (blue bars), the
+    random initial gaits shaded grey. The legend states how many measurements fall outside
+    their interval. With ``journal`` the interval includes the model's measurement noise (see
+    :func:`fig8_data`); ``n_init`` is kept for callers (the initial gaits are read from the
+    records' ``source``)."""
     from gaitbo.plotting import plot_predicted_band
 
-    speed = np.array([r["speed"] for r in records], dtype=float)
-    mu = -np.array([r.get("pred_mean", math.nan) for r in records], dtype=float)
-    sd = np.array([r.get("pred_std", math.nan) for r in records], dtype=float)
-    init = np.array([r.get("source") == "init" for r in records])
-    mu[init], sd[init] = math.nan, math.nan
+    d = fig8_data(records, journal)
+    speed = d["speed"]
+    top = max(0.8, float(np.nanmax(speed)) + 0.1)
     fig = plot_predicted_band(
         speed,
-        mu,
-        sd,
+        d["mean"],
+        np.zeros_like(speed),
         None,
+        lower=d["lower"],
+        upper=d["upper"],
+        band=str(d["band"]),
         ylabel="average walking speed (m/s)",
-        observed_label="measured speed (eq. 13, 3 runs)",
+        observed_label="measured speed (eq. 13, 3 runs of 12 s)",
         title="Fox: Bayesian gait optimization (cf. paper Fig. 8)",
+        highlight=d["init"],
+        highlight_label=f"initial random gaits ({int(d['init'].sum())})",
+        ylim=(min(-0.05, float(np.nanmin(speed)) - 0.02), top),
     )
-    ax = fig.axes[0]
-    if init.any():
-        ax.axvspan(0.5, int(init.sum()) + 0.5, color="0.85", zorder=0, label="initial random")
-        ax.legend(fontsize=8, loc="upper left")
-    ax.set_ylim(min(-0.05, float(np.nanmin(speed)) - 0.02), max(0.8, float(np.nanmax(speed)) + 0.1))
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
+    from gaitbo.plotting import save
+
+    save(fig, path)
     return fig
+
+
+def plot_gait_run(run: fox.FoxRun, path: str | os.PathLike[str]):
+    """``best_gait_run.png``: the recommended gait's recorded check walk
+    (:func:`gaitbo.plotting.plot_fox_run`: labelled thresholds, legends outside the traces)."""
+    from gaitbo.plotting import plot_fox_run
+
+    return plot_fox_run(run, path)
 
 
 # --------------------------------------------------------------------------- command
@@ -610,9 +674,9 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     n_init_used = sum(r.get("source") == "init" for r in records)
-    plot_fig8(records, out / "fig8_speed.png", n_init_used)
+    plot_fig8(records, out / "fig8_speed.png", n_init_used, journal=journal)
     run_rec = fox.simulate(x_rec, seed=CHECK_SEED, record=True)
-    fox.plot_run(run_rec, out / "best_gait_run.png")
+    plot_gait_run(run_rec, out / "best_gait_run.png")
     gif = None
     if not args.no_animation:
         gif = out / "best_gait.gif"

@@ -237,47 +237,65 @@ def _write_tables(out: str, t: dict[str, Any], n_test: int) -> None:
 
 
 def _figures(out: str, results: list[dict[str, Any]], f_opt: float, n_init: int) -> None:
-    from gaitbo.plotting import BLUE, GREEN, RED, _pyplot, plot_best_so_far
+    """Figs. 3 and 4 in the figure style of :mod:`gaitbo.plotting`, and their numbers as CSV."""
+    from gaitbo.plotting import (
+        BAND_LABELS,
+        BLUE,
+        GREEN,
+        GREY,
+        RED,
+        WIDTH,
+        legend_below,
+        plot_best_so_far,
+        save,
+        style,
+    )
 
-    plt = _pyplot()
     rec = np.asarray([r["curves"]["recommended_exact"] for r in results])
     n_evals = rec.shape[1]
-    fig = plot_best_so_far(
-        rec,
-        os.path.join(out, "fig3_best_so_far.png"),
-        reference=f_opt,
-        reference_label=r"analytic optimum $\log(E[J](L^*)/N)$",
-        ylabel=r"$\log(E[J]/N)$ of the recommendation",
-        title=f"Stochastic LQR: mean over {len(results)} runs ({n_init} random + "
-        f"{n_evals - n_init} BO)",
-    )
-    # The first recommendations are unstable gains (values in the hundreds); zoom on the end.
-    ax = fig.axes[0]
-    ax.axvline(n_init + 0.5, color="0.5", ls=":", lw=1)
+    # The first recommendations are unstable gains (values in the hundreds): the main panel
+    # zooms on the end, the overview above it shows every evaluation on the full range.
     mean_curve = rec.mean(axis=0)
     late = mean_curve[n_init + (n_evals - n_init) // 5 :]
     top = float(late.max()) if late.size else float(mean_curve[-1])
-    ax.set_ylim(f_opt - 0.1, min(max(top + 0.1, f_opt + 0.3), f_opt + 3.0))
-    fig.savefig(os.path.join(out, "fig3_best_so_far.png"), dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    zoom = (f_opt - 0.1, min(max(top + 0.1, f_opt + 0.3), f_opt + 3.0))
+    fig = plot_best_so_far(
+        rec,
+        None,
+        reference=f_opt,
+        reference_label=r"analytic optimum $\log(E[J](L^*)/N)$",
+        ylabel=r"$\log(E[J]/N)$ of the recommendation",
+        title=f"Stochastic LQR: {len(results)} runs ({n_init} random + {n_evals - n_init} BO), "
+        "all evaluations",
+        overview=True,
+        ylim=zoom,
+        marker=n_init + 0.5,
+        marker_label=f"end of the {n_init} random gains",
+    )
+    save(fig, os.path.join(out, "fig3_best_so_far.png"))
 
     regret = np.maximum(rec - f_opt, 1e-6)
-    fig, ax = plt.subplots(figsize=(7, 3.6))
     it = np.arange(1, n_evals + 1)
-    lo, med, hi = np.percentile(regret, [25, 50, 75], axis=0)
-    ax.fill_between(it, lo, hi, color="#2e6fb5", alpha=0.25, lw=0, label="quartiles over runs")
-    ax.plot(it, med, color="#2e6fb5", lw=1.5, label="median over runs")
-    ax.plot(it, regret.mean(axis=0), color="#c0392b", lw=1.2, label="mean over runs")
-    ax.axhline(0.05, color="#1e8449", ls="--", lw=1, label="acceptance 0.05")
-    ax.axvline(n_init + 0.5, color="0.5", ls=":", lw=1)
-    ax.set_yscale("log")
-    ax.set_xlabel("evaluation")
-    ax.set_ylabel(r"regret $\log E[J](L_{rec}) - \log E[J](L^*)$")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig3_regret.png"), dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    with style() as plt:
+        fig, ax = plt.subplots(figsize=(WIDTH, 3.8))
+        lo, med, hi = np.percentile(regret, [25, 50, 75], axis=0)
+        ax.fill_between(it, lo, hi, color=BLUE, alpha=0.25, lw=0, label=BAND_LABELS["quartiles"])
+        ax.plot(it, med, color=BLUE, lw=1.5, label=f"median over {len(results)} runs")
+        ax.plot(it, regret.mean(axis=0), color=RED, lw=1.2, label=f"mean over {len(results)} runs")
+        ax.axhline(0.05, color=GREEN, ls="--", lw=1.2, label="acceptance: regret 0.05")
+        ax.axvline(
+            n_init + 0.5, color=GREY, ls=":", lw=1.2, label=f"end of the {n_init} random gains"
+        )
+        ax.set_yscale("log")
+        ax.set_xlabel("evaluation")
+        ax.set_ylabel(r"regret $\log E[J](L_{rec}) - \log E[J](L^*)$")
+        ax.set_title("Stochastic LQR: regret of the recommendation")
+        ax.grid(alpha=0.3, which="both")
+        fig.tight_layout()
+        legend_below(ax)
+        save(fig, os.path.join(out, "fig3_regret.png"))
+        plt.close(fig)
+    plt.close("all")
 
     with open(os.path.join(out, "fig3_curves.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
@@ -291,47 +309,75 @@ def _figures(out: str, results: list[dict[str, Any]], f_opt: float, n_init: int)
     y = np.asarray(c["observed"])
     lo95 = np.asarray(c["lower95"])
     hi95 = np.asarray(c["upper95"])
-    it = np.arange(1, len(y) + 1)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6.4), sharex=True)
-    for ax, zoom in ((ax1, False), (ax2, True)):
-        ok = np.isfinite(lo95) & np.isfinite(hi95)
-        ax.fill_between(
-            it,
-            np.where(ok, lo95, np.nan),
-            np.where(ok, hi95, np.nan),
-            color=BLUE,
-            alpha=0.3,
-            lw=0,
-            label="predicted 95% confidence",
-        )
-        ax.plot(it, y, color=RED, lw=1.0, marker="o", ms=2.5, label="observed $f$")
-        ax.axhline(f_opt, color=GREEN, ls="--", lw=1.5, label="analytic optimum")
-        ax.axvline(n_init + 0.5, color="0.5", ls=":", lw=1)
-        ax.grid(alpha=0.3)
-        ax.set_ylabel(r"$f = \log(J/N)$")
-        if zoom:
-            ax.set_ylim(f_opt - 0.6, f_opt + 1.4)
-            ax.set_title("zoom on the optimum", fontsize=10)
-        else:
-            ax.set_yscale("symlog", linthresh=1.0)
-            # Early bands through the steep inverse transform reach absurd values; clip them.
-            ax.set_ylim(min(f_opt, float(np.min(y))) - 2.0, 3.0 * max(10.0, float(np.max(y))))
-            ax.set_title(
-                f"Stochastic LQR, run {results[0]['run']}: observed values and the band "
-                "predicted before each evaluation",
-                fontsize=10,
-            )
-            ax.legend(fontsize=8, loc="upper right")
-    ax2.set_xlabel("evaluation")
-    ax2.set_xlim(0.5, len(y) + 0.5)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig4_one_run.png"), dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    init = np.asarray([s == "init" for s in c["source"]])
+    fig4_one_run(
+        y, lo95, hi95, init, f_opt, results[0]["run"], os.path.join(out, "fig4_one_run.png")
+    )
     with open(os.path.join(out, "fig4_one_run.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["evaluation", "source", "observed", "pred_median", "lower95", "upper95"])
         for k in range(len(y)):
             w.writerow([k + 1, c["source"][k], y[k], c["pred_mean"][k], lo95[k], hi95[k]])
+
+
+#: Zoom of Fig. 4's lower panel around the analytic optimum ``f*``: ``(f* - 0.6, f* + 1.4)``.
+FIG4_ZOOM = (-0.6, 1.4)
+
+
+def fig4_one_run(
+    y: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    init: np.ndarray,
+    f_opt: float,
+    run: int,
+    path: str | None,
+) -> Any:
+    """The paper's Fig. 4 for one run: the observed ``f`` of every evaluation, with the band of
+    the latent mean value the model predicted before it (``lower``/``upper``, the engine's
+    exact 95% band through the output transform; no measurement noise).
+
+    Top: every observation on a linear axis (no band: early bands reach 10^7), the zoomed
+    region shaded. Bottom: the zoom around ``f_opt`` (:data:`FIG4_ZOOM`), each band its own
+    bar clipped to the panel, observations beyond the panel as triangles on its edge (counted
+    in the legend).
+    """
+    from gaitbo.plotting import GREEN, RED, WIDTH, plot_predicted_band, save, style
+
+    zoom = (f_opt + FIG4_ZOOM[0], f_opt + FIG4_ZOOM[1])
+    it = np.arange(1, len(y) + 1)
+    with style() as plt:
+        fig, (ax1, ax2) = plt.subplots(
+            2, 1, figsize=(WIDTH, 6.6), sharex=True, gridspec_kw={"height_ratios": [1, 2.2]}
+        )
+        ax1.plot(it, y, "o", color=RED, ms=2.5, label="observed $f$")
+        ax1.axhspan(*zoom, color="0.85", zorder=0, label="region shown below")
+        ax1.axhline(f_opt, color=GREEN, ls="--", lw=1.2)
+        ax1.set_ylabel(r"$f = \log(J/N)$")
+        ax1.set_title(f"Stochastic LQR, run {run}: every evaluation (linear axis)")
+        ax1.legend(loc="upper right", fontsize=8, frameon=True)
+        mean = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), np.nan)
+        plot_predicted_band(
+            y,
+            mean,
+            np.zeros_like(y),
+            None,
+            lower=np.where(init, np.nan, lower),
+            upper=np.where(init, np.nan, upper),
+            band="latent",
+            reference=f_opt,
+            reference_label=r"analytic optimum $\log(E[J](L^*)/N)$",
+            ylabel=r"$f = \log(J/N)$",
+            observed_label="observed $f$",
+            title="zoom on the optimum: the band each evaluation was predicted with",
+            highlight=init,
+            highlight_label=f"random initial gains ({int(init.sum())})",
+            ylim=zoom,
+            ax=ax2,
+        )
+        save(fig, path)
+        plt.close(fig)
+    return fig
 
 
 def _positive_int(text: str) -> int:

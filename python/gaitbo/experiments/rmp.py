@@ -197,133 +197,162 @@ def _figures(
     wk: dict[str, Any],
     mode: str,
 ) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """The four figures (and the GIF) in the figure style of :mod:`gaitbo.plotting`."""
     from gaitbo import rmp
+    from gaitbo.plotting import WIDE, WIDTH, legend_below, save, style
 
     out = []
     gen = rmp.rollout_demo(demo, w_bo)
     gen_lwr = rmp.rollout_demo(demo, w_lwr)
     keep = demo.t <= 3 * summary["frequency_analysis"]["period"] + 1e-9
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
-    for c, ax in enumerate(axes):
-        ax.plot(
-            demo.t[keep],
-            np.degrees(demo.noisy[c][keep]),
-            "o",
-            ms=2.5,
-            color="tab:blue",
-            mfc="none",
-            label="demonstration (noisy)",
-        )
-        ax.plot(
-            demo.t[keep][::3],
-            np.degrees(gen[c][keep][::3]),
-            "x",
-            ms=4,
-            color="tab:red",
-            label=f"RMP, BO weights ({mode})",
-        )
-        ax.plot(
-            demo.t[keep],
-            np.degrees(gen_lwr[c][keep]),
-            "-",
-            lw=1,
-            color="0.4",
-            label="RMP, LWR weights",
-        )
-        ax.set_ylabel(f"{rmp.CHANNELS[c]} (deg)")
-        e = summary["bo_per_joint" if mode == "per-joint" else "bo_joint"]["mse"]["noisy"][c]
-        ax.set_title(
-            f"{rmp.CHANNELS[c]}: imitation mse {e:.2e} rad$^2$ "
-            f"(LWR {summary['lwr']['mse']['noisy'][c]:.2e})",
-            fontsize=9,
-        )
-    axes[0].legend(fontsize=7, loc="upper right", ncol=3)
-    axes[-1].set_xlabel("time (s), first 3 of 10 cycles")
-    fig.tight_layout()
-    p = os.path.join(args.out, "rmp_fig5_trajectories.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    out.append(p)
+    with style() as plt:
+        fig, axes = plt.subplots(3, 1, figsize=(WIDTH, 7.4), sharex=True)
+        for c, ax in enumerate(axes):
+            ax.plot(
+                demo.t[keep],
+                np.degrees(demo.noisy[c][keep]),
+                "o",
+                ms=3,
+                color="tab:blue",
+                mfc="none",
+                mew=0.8,
+                label="demonstration (noisy samples)",
+            )
+            ax.plot(
+                demo.t[keep][::3],
+                np.degrees(gen[c][keep][::3]),
+                "x",
+                ms=4.5,
+                color="tab:red",
+                label=f"RMP with BO weights ({mode}), every 3rd sample",
+            )
+            ax.plot(
+                demo.t[keep],
+                np.degrees(gen_lwr[c][keep]),
+                "-",
+                lw=1.2,
+                color="0.35",
+                label="RMP with LWR weights",
+            )
+            ax.set_ylabel(f"{rmp.CHANNELS[c]} (deg)")
+            e = summary["bo_per_joint" if mode == "per-joint" else "bo_joint"]["mse"]["noisy"][c]
+            ax.set_title(
+                f"{rmp.CHANNELS[c]}: imitation mse {e:.2e} rad$^2$ "
+                f"(LWR {summary['lwr']['mse']['noisy'][c]:.2e})",
+                fontsize=10,
+            )
+        axes[-1].set_xlabel("time (s), first 3 of 10 cycles")
+        fig.tight_layout()
+        legend_below(axes[-1])
+        p = os.path.join(args.out, "rmp_fig5_trajectories.png")
+        save(fig, p)
+        plt.close(fig)
+        out.append(p)
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
-    for (name, mse), col in zip(curves.items(), colors):
-        n = np.arange(1, mse.size + 1)
-        ax.plot(n, mse, ".", color=col, alpha=0.35, ms=3)
-        ax.plot(n, np.minimum.accumulate(mse), "-", color=col, label=f"{name}: best so far")
-    lw = summary["lwr"]["mse"]["noisy"]
-    for c, col in zip(range(3), colors):
-        ax.axhline(lw[c], color=col, ls="--", lw=0.8)
-    ax.axhline(np.mean(lw), color=colors[3], ls="--", lw=0.8)
-    ax.axhline(summary["noise_floor_mse"], color="k", ls=":", lw=0.8, label="noise variance")
-    ax.set_yscale("log")
-    ax.set_xlabel("evaluation")
-    ax.set_ylabel("imitation mse (rad$^2$) = log f")
-    ax.set_title("BO convergence (dashed: LWR fit of the same trajectory)", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    p = os.path.join(args.out, "rmp_convergence.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    out.append(p)
-
-    pts = wk["points"]
-    t = wk["t"]
-    fig, ax = plt.subplots(figsize=(12, 2.4))
-    # One figure at the start of every step (just after each impact), and the last pose.
-    starts = [0] + [i for i in range(1, len(t)) if wk["stance_left"][i] != wk["stance_left"][i - 1]]
-    for k, i in enumerate(starts):
-        _stick(
-            ax, pts[i], alpha=0.3 + 0.7 * k / max(len(starts), 1), left=bool(wk["stance_left"][i])
-        )
-    _stick(ax, pts[-1], alpha=1.0, left=bool(wk["stance_left"][-1]))
-    ax.axhline(0, color="k", lw=1)
-    ax.set_aspect("equal")
-    ax.set_xlim(pts[:, [0, 2, 4, 6]].min() - 0.3, pts[:, [0, 2, 4, 6]].max() + 0.3)
-    ax.set_ylim(-0.1, 1.6)
-    status = "fell: " + wk["reason"] if wk["fell"] else "no fall"
-    ax.set_title(
-        f"three-link biped on the BO primitives: {wk['steps']} steps, "
-        f"{wk['distance']:.2f} m in {wk['duration']:.1f} s ({status})",
-        fontsize=9,
-    )
-    ax.set_xlabel("x (m)")
-    fig.tight_layout()
-    p = os.path.join(args.out, "rmp_walk_strip.png")
-    fig.savefig(p, dpi=80)
-    plt.close(fig)
-    out.append(p)
-
-    fig, axes = plt.subplots(3, 1, figsize=(8, 5.5), sharex=True)
-    for c, ax in enumerate(axes):
-        ax.plot(t, np.degrees(wk["q_physical"][:, c]), color="tab:red", lw=1, label="biped")
-        ax.plot(
-            t,
-            np.degrees(wk["q_reference"][:, c]),
-            "--",
+        fig, ax = plt.subplots(figsize=(WIDTH, 4.6))
+        colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
+        lw = summary["lwr"]["mse"]["noisy"]
+        refs = {rmp.CHANNELS[c]: lw[c] for c in range(3)}
+        refs["joint (15-D)"] = float(np.mean(lw))
+        for (name, mse), col in zip(curves.items(), colors):
+            n = np.arange(1, mse.size + 1)
+            ax.plot(n, mse, ".", color=col, alpha=0.45, ms=4, label=f"{name}: each evaluation")
+            ax.plot(
+                n, np.minimum.accumulate(mse), "-", color=col, lw=1.6, label=f"{name}: best so far"
+            )
+            if name in refs:
+                ax.axhline(
+                    refs[name],
+                    color=col,
+                    ls=(0, (6, 3)),
+                    lw=1.2,
+                    label=f"{name}: LWR fit" + (" (mean of the 3)" if "joint" in name else ""),
+                )
+        ax.axhline(
+            summary["noise_floor_mse"],
             color="k",
-            lw=0.8,
-            label="RMP reference at the current phase",
+            ls=":",
+            lw=1.2,
+            label="noise variance of the demonstration",
         )
-        ax.set_ylabel(f"{rmp.CHANNELS[c]} (deg)")
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("time (s)")
-    fig.suptitle(
-        "the walk: physical angles (a leg is unactuated while it is the stance leg)", fontsize=9
-    )
-    fig.tight_layout()
-    p = os.path.join(args.out, "rmp_walk_angles.png")
-    fig.savefig(p, dpi=80)
-    plt.close(fig)
-    out.append(p)
+        ax.set_yscale("log")
+        ax.set_xlabel("evaluation")
+        ax.set_ylabel("imitation mse (rad$^2$) = log f")
+        ax.set_title("BO convergence; dashed: the LWR fit of the same trajectory")
+        fig.tight_layout()
+        legend_below(ax, ncol=2)
+        p = os.path.join(args.out, "rmp_convergence.png")
+        save(fig, p)
+        plt.close(fig)
+        out.append(p)
 
-    if not args.no_gif:
-        out.append(_gif(os.path.join(args.out, "rmp_walk.gif"), wk, plt))
+        pts = wk["points"]
+        t = wk["t"]
+        fig, ax = plt.subplots(figsize=(WIDE, 2.9))
+        # One figure at the start of every step (just after each impact), and the last pose.
+        starts = [0] + [
+            i for i in range(1, len(t)) if wk["stance_left"][i] != wk["stance_left"][i - 1]
+        ]
+        for k, i in enumerate(starts):
+            _stick(
+                ax,
+                pts[i],
+                alpha=0.3 + 0.7 * k / max(len(starts), 1),
+                left=bool(wk["stance_left"][i]),
+            )
+        _stick(ax, pts[-1], alpha=1.0, left=bool(wk["stance_left"][-1]))
+        ax.axhline(0, color="k", lw=1)
+        ax.set_aspect("equal")
+        ax.set_xlim(pts[:, [0, 2, 4, 6]].min() - 0.3, pts[:, [0, 2, 4, 6]].max() + 0.3)
+        ax.set_ylim(-0.1, 1.6)
+        ax.grid(False)
+        status = "fell: " + wk["reason"] if wk["fell"] else "no fall"
+        ax.set_title(
+            f"three-link biped on the BO primitives: {wk['steps']} steps, "
+            f"{wk['distance']:.2f} m in {wk['duration']:.1f} s ({status}); "
+            "one pose per step, later steps darker"
+        )
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("height (m)")
+        from matplotlib.lines import Line2D
+
+        handles = [
+            Line2D([], [], color="tab:blue", lw=1.8, label="left leg"),
+            Line2D([], [], color="tab:red", lw=1.8, label="right leg"),
+            Line2D([], [], color="k", lw=1.8, label="torso"),
+        ]
+        fig.tight_layout()
+        ax.legend(
+            handles=handles, loc="upper left", ncol=3, bbox_to_anchor=(0, -0.3), frameon=False
+        )
+        p = os.path.join(args.out, "rmp_walk_strip.png")
+        save(fig, p)
+        plt.close(fig)
+        out.append(p)
+
+        fig, axes = plt.subplots(3, 1, figsize=(WIDTH, 6.4), sharex=True)
+        for c, ax in enumerate(axes):
+            ax.plot(t, np.degrees(wk["q_physical"][:, c]), color="tab:red", lw=1.2, label="biped")
+            ax.plot(
+                t,
+                np.degrees(wk["q_reference"][:, c]),
+                "--",
+                color="k",
+                lw=1.0,
+                label="RMP reference at the current phase",
+            )
+            ax.set_ylabel(f"{rmp.CHANNELS[c]} (deg)")
+        axes[-1].set_xlabel("time (s)")
+        fig.suptitle("the walk: physical angles (a leg is unactuated while it is the stance leg)")
+        fig.tight_layout()
+        legend_below(axes[-1], ncol=2)
+        p = os.path.join(args.out, "rmp_walk_angles.png")
+        save(fig, p)
+        plt.close(fig)
+        out.append(p)
+
+        if not args.no_gif:
+            out.append(_gif(os.path.join(args.out, "rmp_walk.gif"), wk, plt))
     return out
 
 
