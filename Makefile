@@ -4,17 +4,21 @@
 PYTHON ?= python3
 RUST_LINT_FLAGS = -D warnings
 # Python folders that exist in this checkout (ruff fails on a missing path).
-PY_DIRS = $(wildcard python tests benchmarks examples)
+PY_DIRS = $(wildcard python tests benchmarks examples tools)
 
-.PHONY: test lint fmt rust-test py-test bench develop
+.PHONY: test lint diary fmt rust-test py-test bench develop
 
 test: lint rust-test py-test
 
-lint:
+lint: diary
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- $(RUST_LINT_FLAGS)
 	$(PYTHON) -m ruff check $(PY_DIRS)
 	$(PYTHON) -m ruff format --check $(PY_DIRS)
+
+# Phrases that tell how the work was organised instead of what the product does (file:line).
+diary:
+	$(PYTHON) tools/check_diary.py
 
 fmt:
 	cargo fmt --all

@@ -1,4 +1,4 @@
-"""Fox benchmark (GitHub issue 4): BO vs random search vs HAND_TUNED over several seeds.
+"""Fox benchmark: BO vs random search vs HAND_TUNED over several seeds.
 
 Per seed: GP-UCB with 3 random initial gaits and ``--evals`` evaluations of eq. 13 in total
 (the ``gaitbo fox`` defaults), and uniform random search with the same budget and the same

@@ -1,4 +1,4 @@
-"""Fox (issue 4): how large is the region of fast gaits in the 8-D parameter box?
+"""Fox: how large is the region of fast gaits in the 8-D parameter box?
 
 Two measurements, both on fresh noise seeds no optimization uses:
 

@@ -1,4 +1,4 @@
-"""Fox transfer experiment (GitHub issue 4; paper Sections 1 and 2.1, Algorithm 1 lines 1-2).
+"""Fox transfer experiment (paper Sections 1 and 2.1, Algorithm 1 lines 1-2).
 
 Per seed: optimize the nominal robot (GP-UCB, ``--source-evals`` evaluations), then change
 the hardware and re-optimize for ``--evals`` evaluations in four ways:

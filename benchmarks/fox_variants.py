@@ -1,4 +1,4 @@
-"""Fox (issue 4): which BO settings find fast, reliable gaits in 100 evaluations?
+"""Fox: which BO settings find fast, reliable gaits in 100 evaluations?
 
 Every variant is GP-UCB as in ``gaitbo fox`` (3 uniform random gaits, then BO on eq. 13, the
 same evaluation noise seeds) with one thing changed. Per (variant, seed): the recommended gait

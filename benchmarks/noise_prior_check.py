@@ -3,7 +3,7 @@
 A 2-D signal ``sin(3 x0) + 0.5 cos(2 x1)`` on [0, 2]^2 (std ~0.8) plus Gaussian noise of std
 ``--noise``, ``--n`` uniform random points (the initial design of ``BayesOpt``), one MAP fit;
 prints the fitted noise variance (standardized output units) per seed under the default prior
-and under ``"low"`` (BENCHMARKS.md, "Declared low noise")::
+and under ``"low"`` (docs/design/priors.md, "The noise prior")::
 
     python benchmarks/noise_prior_check.py --noise 0.3,0.6 --n 25,100 --seeds 10
 """

@@ -1,4 +1,4 @@
-"""gaitbo against its peers: egobox, scikit-optimize and bayesian-optimization (issue #7).
+"""gaitbo against its peers: egobox, scikit-optimize and bayesian-optimization.
 
 The limbo protocol (Branin, Goldstein-Price, Six-hump camel, Hartmann-3, Hartmann-6, 4-D
 Rastrigin; 10 uniform random points then 190 iterations), the same functions with additive
@@ -66,12 +66,12 @@ LIBRARIES = (
     "skopt",
     "bayes_opt",
 )
-# gaitbo's defaults with one output transform fixed instead of "auto" (BENCHMARKS.md, "Output
-# transform"); in the table, not in the figures.
+# gaitbo's defaults with one output transform fixed instead of "auto"
+# (docs/design/output-transform.md); in the table, not in the figures.
 TRANSFORM_VARIANTS = {"gaitbo-log-tail": "log-tail", "gaitbo-log-log-tail": "log-log-tail"}
-# The length-scale prior of the defaults before session 7 (median 0.5, log std 1 in every
-# noise mode; BENCHMARKS.md, "Length-scale prior"): `gaitbo-wide` is the defaults with it, and
-# the transform variants above keep it (their rows were measured before the change).
+# The wide length-scale prior (median 0.5, log std 1 in every noise mode), which the defaults
+# used under noise before N(log 0.3, 0.5^2) (docs/design/priors.md): `gaitbo-wide` is the
+# defaults with it, and the transform variants above keep it (their rows were measured with it).
 WIDE_PRIOR = (0.5, 1.0)
 LIMBO = ("branin", "goldstein_price", "six_hump_camel", "hartmann3", "hartmann6", "rastrigin4")
 NOISE_FRACTION = 0.05
@@ -471,7 +471,7 @@ def report(out: str) -> str:
     with open(os.path.join(out, "peers.json"), "w") as fh:
         json.dump({"summary": summary, "noise": noise}, fh, indent=1)
     # The figures show the libraries as a user gets them; the variants of gaitbo's defaults
-    # (other transforms, the pre-session-7 prior) are in the table only.
+    # (other transforms, the wide length-scale prior) are in the table only.
     hidden = {*TRANSFORM_VARIANTS, "gaitbo-wide"}
     _figures(out, groups, problems, [lib for lib in libs if lib not in hidden])
     return text

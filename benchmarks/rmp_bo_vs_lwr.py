@@ -1,4 +1,4 @@
-"""RMP benchmark (GitHub issue 5): BO of the primitive weights vs the classical LWR fit.
+"""RMP benchmark: BO of the primitive weights vs the classical LWR fit.
 
 Per seed (the seed of the demonstration noise and of BO): the paper's demonstration, the LWR
 and least-squares fits of each trajectory, BO with ``--evals`` evaluations per trajectory

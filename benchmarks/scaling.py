@@ -1,4 +1,4 @@
-"""Scaling study of the engine (issue #7): time per ``ask`` against the number of observations.
+"""Scaling study of the engine: time per ``ask`` against the number of observations.
 
 For each n in ``--sizes`` (default 50, 100, 200, 500, 1000, 2000) in d = 8, an optimizer
 (``gaitbo._core.Optimizer``, the engine behind :class:`gaitbo.BayesOpt`) is told n - 1 uniform

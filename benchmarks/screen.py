@@ -1,4 +1,4 @@
-"""Screen variants of gaitbo's settings on the problems of ``peers.py`` (issue #7).
+"""Screen variants of gaitbo's settings on the problems of ``peers.py``.
 
 Each variant is a set of extra :class:`gaitbo.BayesOpt` keywords on top of the defaults; every
 run is ``peers.py``'s ``run_gaitbo`` with them (same initial points, noise draws and budget).
@@ -8,7 +8,7 @@ to ``--out`` (JSON lines, written and read as ``peers.py`` does its ``runs.jsonl
 already there is skipped) and summarized as medians and quartiles per variant, problem and
 seed range.
 
-Example (BENCHMARKS.md, "How many seeds a verdict needs")::
+Example (docs/design/seeds-and-exploration.md)::
 
     python benchmarks/screen.py --variants '{"nu0.05": {"kappa_scale": 0.05}, "default": {}}' \\
         --problems hartmann6_noisy,branin_noisy --seeds 0-29 --out results/bench/screen.jsonl

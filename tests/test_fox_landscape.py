@@ -1,4 +1,4 @@
-"""``benchmarks/fox_landscape.py`` (issue #4): the measurement behind docs/fox.md's "Where the
+"""``benchmarks/fox_landscape.py``: the measurement behind docs/fox.md's "Where the
 fast gaits are", on a small sample."""
 
 import importlib.util

@@ -1,4 +1,5 @@
-"""The refit schedule knobs of the performance work (issue #7) and the scaling study's helpers.
+"""The refit schedule knobs (``refit_growth``, ``warm_refit_max_iter``) and the scaling study's
+functions.
 
 Timings are not tested here (they belong to criterion and ``benchmarks/scaling.py``); these
 tests check validation, the exact-resume contract under the thinned schedule, the

@@ -1,7 +1,8 @@
-"""``benchmarks/screen.py``: the settings screen runs the loop of ``peers.py`` (issue #7).
+"""``benchmarks/screen.py``: the settings screen runs the loop of ``peers.py``.
 
-BENCHMARKS.md compares the screen's numbers with the peers table, which is only fair if a
-screen run with no extra keywords is the peers' ``run_gaitbo`` run; checked here on short runs.
+The design notes (docs/design/) compare the screen's numbers with the peers table, which is
+only fair if a screen run with no extra keywords is the peers' ``run_gaitbo`` run; checked here
+on short runs.
 """
 
 import importlib.util
