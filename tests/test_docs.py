@@ -1031,6 +1031,29 @@ def test_readme_links_every_guide():
         assert (ROOT / link).exists(), f"README.md links {link}, which does not exist"
 
 
+def test_benchmarks_page_regenerates_byte_identical_from_its_data():
+    # BENCHMARKS.md is written by benchmarks/report.py from benchmarks/data/*.json; a hand edit
+    # of the page, or a data change without regenerating it, fails here.
+    p = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "report.py"), "--check"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr
+
+
+def test_benchmarks_and_design_notes_link_only_existing_files():
+    broken = []
+    for path in [ROOT / "BENCHMARKS.md", *sorted((ROOT / "docs" / "design").glob("*.md"))]:
+        text = re.sub(r"```.*?```", "", path.read_text(encoding="utf-8"), flags=re.S)
+        text = re.sub(r"`[^`\n]*`", "", text)
+        for link in re.findall(r"\]\(([^)#:\s]+)(?:#[^)]*)?\)", text):
+            if not (path.parent / link).exists():
+                broken.append(f"{path.relative_to(ROOT)}: {link}")
+    assert not broken, broken
+
+
 def test_guides_link_only_existing_files():
     broken = []
     for path in DOC_FILES:
