@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 from gaitbo import BayesOpt, minimize
-from gaitbo._bayesopt import _lengthscale_prior_pair
 
 
 def _smooth(x):
@@ -45,9 +44,7 @@ def test_a_tight_prior_pins_the_map_lengthscales():
 def test_dim_scaled_is_hvarfner_et_al():
     # Hvarfner, Hellsten & Nardi (ICML 2024): log l ~ N(sqrt(2) + log(d)/2, 3), by hand for
     # d = 1, 8, 20: exp(1.41421) = 4.1133, exp(2.45393) = 11.6334, exp(2.91208) = 18.3956.
-    for d, median in [(1, 4.1133), (8, 11.6334), (20, 18.3956)]:
-        m, s = _lengthscale_prior_pair("dim-scaled", d)
-        assert m == pytest.approx(median, rel=1e-4) and s == pytest.approx(1.7320508)
+    # (the medians themselves are checked in bo_core::settings' tests)
     # and it reaches the fit: longer length-scales than the default prior on the same data
     wide = _fit("dim-scaled").model.hyperparameters["lengthscales"]
     default = _fit(None).model.hyperparameters["lengthscales"]

@@ -17,9 +17,7 @@ def _smooth(x):
 
 
 def _fitted_noise(opt):
-    m = opt._core.model()
-    d = int(m["dim"])
-    return float(np.exp(np.asarray(m["log_hyperparameters"])[d + 1]))
+    return float(opt.model.hyperparameters["noise_variance"])
 
 
 def _run(fun, floor, n=25, seed=0):

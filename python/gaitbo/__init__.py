@@ -10,19 +10,23 @@ for experiments outside Python's control), :class:`GaussianProcess`, and the inn
 """
 
 from gaitbo import fox, journal, lab, plotting, problems, rmp, testfns
-from gaitbo._bayesopt import BayesOpt, minimize
+from gaitbo._bayesopt import BayesOpt, Config, Trial, TrialBatch
 from gaitbo._core import __version__
 from gaitbo._direct import direct
 from gaitbo._gp import GaussianProcess
 from gaitbo._lbfgs import lbfgs
+from gaitbo._minimize import minimize
 from gaitbo._result import OptimizeResult
 from gaitbo.problems import StochasticLQR
 
 __all__ = [
     "BayesOpt",
+    "Config",
     "GaussianProcess",
     "OptimizeResult",
     "StochasticLQR",
+    "Trial",
+    "TrialBatch",
     "__version__",
     "direct",
     "fox",

@@ -61,10 +61,13 @@ pub mod error;
 pub mod gp;
 pub mod kernel;
 pub mod lbfgs;
+pub mod ledger;
 pub mod lqr;
 pub mod optimizer;
 pub mod rng;
+pub mod settings;
 pub mod special;
+pub mod study;
 pub mod testfns;
 pub mod transform;
 

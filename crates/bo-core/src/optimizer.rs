@@ -514,6 +514,18 @@ impl Optimizer {
         Ok(())
     }
 
+    /// Forget every observation (the initial design's progress and the fitted
+    /// hyperparameters stay: the next fit starts from them). Used to re-derive the data after
+    /// a correction ([`crate::study::Study::retract`]).
+    pub fn clear_observations(&mut self) {
+        self.xu.clear();
+        self.y.clear();
+        self.gp = None;
+        self.n_in_gp = 0;
+        self.n_fit = 0;
+        self.transform = FittedTransform::identity(self.cfg.output_transform);
+    }
+
     /// The resume state (see [`OptimizerState`]); `None` before the first fit.
     pub fn state(&self) -> Option<OptimizerState> {
         self.warm.as_ref().map(|w| OptimizerState {

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from gaitbo import fox
-from gaitbo._bayesopt import ACQUISITIONS, BayesOpt
+from gaitbo._bayesopt import BayesOpt
 from gaitbo.journal import read_journal
 
 __all__ = [
@@ -270,16 +270,10 @@ def run_bo(
             prior_data=prior_data,
         )
         if hyperparameters is not None:
-            # Algorithm 1 line 2: the old model's hyperparameters start the MAP fits. n_refits
-            # = 1 makes the next refits local (from this start) until the fifth, which adds
-            # random restarts again in case the hardware change moved the optimum far.
-            opt._core.set_state(
-                {
-                    "log_hyperparameters": [float(v) for v in hyperparameters],
-                    "n_fit": 0,
-                    "n_refits": 1,
-                }
-            )
+            # Algorithm 1 line 2: the old model's hyperparameters start the MAP fits; the
+            # periodic full refit adds random restarts again in case the hardware change
+            # moved the optimum far.
+            opt.warm_start(hyperparameters)
     seed = opt.seed
     queue = [] if initial_points is None else [np.asarray(p, float) for p in initial_points]
     queue = queue[max(0, len(records)) :] if records else queue
@@ -289,7 +283,7 @@ def run_bo(
         n_hist = len(opt.history)
         if queue:
             x = np.clip(queue.pop(0), fox.BOUNDS[:, 0], fox.BOUNDS[:, 1])
-            mu, sd = opt.predict(x[None]) if opt._core.n_obs() > 0 else ([math.nan], [math.nan])
+            mu, sd = opt.predict(x[None]) if opt.n_obs > 0 else ([math.nan], [math.nan])
             pred, source = (float(mu[0]), float(sd[0])), "prior"
         else:
             x = opt.ask()
@@ -535,7 +529,9 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--evals", type=int, default=100, help="evaluations incl. initial (100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the design and the noise (0)")
     p.add_argument("--n-init", type=int, default=3, help="uniform random initial gaits (3)")
-    p.add_argument("--acquisition", default="gp-ucb", choices=ACQUISITIONS, help="(gp-ucb)")
+    p.add_argument(
+        "--acquisition", default="gp-ucb", choices=("gp-ucb", "ucb", "ei", "pi"), help="(gp-ucb)"
+    )
     p.add_argument("--kappa", type=float, help="fixed UCB exploration weight (for ucb)")
     p.add_argument(
         "--kappa-scale", type=float, default=KAPPA_SCALE, help=f"GP-UCB nu ({KAPPA_SCALE})"
