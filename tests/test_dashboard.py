@@ -100,6 +100,16 @@ def test_one_step_predictions_are_the_ones_the_run_made(tmp_path):
         assert p["std_meas"] > p["std"]
 
 
+def test_long_journals_predict_only_their_latest_trials(tmp_path, monkeypatch):
+    from gaitbo.dashboard import _data
+
+    j = make_journal(tmp_path / "run.jsonl", n=6)
+    monkeypatch.setattr(_data, "ONE_STEP_LIMIT", 3)
+    snap = build_snapshot(j)
+    assert [t["prediction"] is not None for t in snap["trials"]] == [False] * 3 + [True] * 3
+    assert snap["calibration"]["n"] == 3 and snap["calibration"]["without_prediction"] == 3
+
+
 def test_predictive_interval_covers_95_percent_of_measurements():
     # The interval the page and Fig. 8 draw is the model's predictive interval of a
     # measurement (noise included): on a smooth 1-D function measured with Gaussian noise

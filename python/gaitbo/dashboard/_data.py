@@ -25,6 +25,10 @@ from gaitbo.journal import Contents, Trial, read_journal
 Z95 = 1.959963984540054  # two-sided 95% normal quantile
 SLICE_POINTS = 61
 """Grid points of each one-dimensional posterior slice."""
+ONE_STEP_LIMIT = 150
+"""Most recent finished trials whose one-step prediction a snapshot computes (each costs one
+replay of the journal up to that trial, so a journal of thousands of trials would take
+minutes); older trials show no predicted interval. A live dashboard keeps what it computed."""
 ANIMATION_SECONDS = 6.0
 """Length of the simulated walk of the recommended Fox gait shown as an animation, s."""
 ANIMATION_FPS = 25
@@ -235,7 +239,9 @@ class PredictionCache:
 
 
 def one_step_predictions(
-    path: str | os.PathLike[str], cache: PredictionCache | None = None
+    path: str | os.PathLike[str],
+    cache: PredictionCache | None = None,
+    limit: int | None = None,
 ) -> dict[int, dict[str, float] | None]:
     """For every finished trial of journal ``path``: what the model predicted for it before it
     was measured, in the minimizer's units (``mean``, latent ``std``, measurement ``std_meas``),
@@ -243,18 +249,28 @@ def one_step_predictions(
 
     ``mean ± 1.96 std_meas`` is the 95% predictive interval of the measurement (the model's
     measurement noise included); ``mean ± 1.96 std`` the 95% band of the mean value.
+    ``limit``: compute only the last ``limit`` finished trials (in the order their results
+    arrived; the others get ``None``); default: all.
     """
     contents = read_journal(path)
-    return _one_step(path, contents, cache or PredictionCache())
+    return _one_step(path, contents, cache or PredictionCache(), limit)
 
 
 def _one_step(
-    path: str | os.PathLike[str], contents: Contents, cache: PredictionCache
+    path: str | os.PathLike[str],
+    contents: Contents,
+    cache: PredictionCache,
+    limit: int | None = None,
 ) -> dict[int, dict[str, float] | None]:
     created = contents.header.get("created")
     out: dict[int, dict[str, float] | None] = {}
+    order = contents.in_tell_order
+    recent = None if limit is None else {t.id for t in order[max(0, len(order) - limit) :]}
     for t in contents.finished:
         key = (created, t.id, t.asked, tuple(t.x))
+        if key not in cache.store and recent is not None and t.id not in recent:
+            out[t.id] = None
+            continue
         if key not in cache.store:
             pred = None
             opt = _model_from_journal(path, upto=t.id)
@@ -328,7 +344,7 @@ def _snapshot(
     preds: dict[int, dict[str, float] | None] = {}
     opt = gp = None
     try:
-        preds = _one_step(path, contents, cache)
+        preds = _one_step(path, contents, cache, ONE_STEP_LIMIT)
         opt = _model_from_journal(path)
         gp = opt.model if opt is not None else None
     except (ValueError, RuntimeError) as exc:
@@ -395,7 +411,11 @@ def _snapshot(
         "n_retracted": sum(1 for t in contents.trials if t.status == "retracted"),
         "n_prior": len((((contents.lab or {}).get("prior") or {}).get("y")) or []),
         "best": None if best_id is None else {"trial": best_id, "value": best_val},
-        "calibration": {"inside": inside, "n": n_pred},
+        "calibration": {
+            "inside": inside,
+            "n": n_pred,
+            "without_prediction": sum(1 for t in finished if preds.get(t.id) is None),
+        },
         "recommendation": None,
         "pending": [],
         "slices": [],

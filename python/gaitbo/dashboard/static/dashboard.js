@@ -275,7 +275,8 @@
       { kind: "point", cls: "s-obs", label: "measured value" + (c.n ? " (inside its predicted interval)" : "") },
     ];
     if (c.n) {
-      items.push({ kind: "point", cls: "s-out", label: "outside its predicted interval: " + (c.n - c.inside) + " of " + c.n });
+      items.push({ kind: "point", cls: "s-out", label: "outside its predicted interval: " + (c.n - c.inside) + " of " + c.n +
+        (c.without_prediction > 1 ? " (" + c.without_prediction + " trials without a prediction)" : "") });
       items.push({ kind: "bar", cls: "s-predbar", label: "model's 95% predictive interval of the measurement (noise included), made before the trial" });
     }
     if (failed.length) items.push({ kind: "cross", cls: "s-fail", label: "failed trial (no value)" });
