@@ -300,7 +300,7 @@ class BayesOpt:
         if not self.read_only:
             self.journal = Journal(path)
             if changes:
-                self.journal.config_change(changes)
+                self.journal.config(changes)
         self._replay(contents)
 
     # ------------------------------------------------------------------ settings & journal

@@ -457,14 +457,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _prior_pair(text: str) -> tuple[float, float]:
-    """``"0.5,1"`` -> ``(0.5, 1.0)``: median and log std, both finite and > 0."""
-    from gaitbo._bayesopt import _positive_pair
+    """``"0.5,1"`` -> ``(0.5, 1.0)``: median and log std, both finite and > 0 (checked by the
+    engine's own ``lengthscale_prior`` setting)."""
+    from gaitbo import Config
 
-    pair = _positive_pair(text.split(","))
-    if pair is None:
+    try:
+        pair = [float(v) for v in text.split(",")]
+        Config(lengthscale_prior=pair)
+    except ValueError:
         raise argparse.ArgumentTypeError(
             f"need MEDIAN,LOG_STD (two finite numbers > 0), got {text!r}"
-        )
+        ) from None
     return (pair[0], pair[1])
 
 
