@@ -50,9 +50,9 @@ def _model_from_journal(path: str | os.PathLike[str], upto: int | None = None) -
     of the model in both cases.
 
     This is the only function that turns a journal into a model. It uses the public
-    :meth:`gaitbo.BayesOpt.resume` on copies in a private temporary folder (never on
-    ``path`` itself) and never calls ``ask`` or ``tell`` on the result: callers may use only
-    ``predict``, ``recommend``, ``trials()`` and ``model``.
+    :meth:`gaitbo.BayesOpt.resume` with ``read_only=True`` on copies in a private temporary
+    folder (never on ``path`` itself), and callers use only ``predict``, ``recommend``,
+    ``trials()`` and ``model`` of the result (``ask`` and ``tell`` would raise).
     """
     from gaitbo import BayesOpt
 
@@ -94,8 +94,7 @@ def _model_from_journal(path: str | os.PathLike[str], upto: int | None = None) -
             fh.write(b"\n".join(keep) + b"\n")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # read warnings are reported with the snapshot
-            opt = BayesOpt.resume(copy, **overrides)
-        opt.journal = None  # the copy is about to vanish; nothing may be appended anyway
+            opt = BayesOpt.resume(copy, read_only=True, **overrides)
     if opt.n_evaluated == 0 and not overrides:
         return None
     return opt
