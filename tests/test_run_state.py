@@ -306,6 +306,7 @@ def test_a_second_process_on_a_running_journal_is_refused(tmp_path):
     finally:
         first.kill()
         first.wait()
+        first.stdout.close()
     # Once the first is gone the journal resumes, and its pending trial is offered again.
     opt = BayesOpt.resume(path)
     assert [t["status"] for t in opt.trials()] == ["pending"]

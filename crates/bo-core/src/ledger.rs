@@ -89,6 +89,9 @@ pub struct Outcome {
     pub value: Option<f64>,
     /// Why it failed (or any note on it).
     pub reason: Option<String>,
+    /// How many of the trial's runs fell, `(k, m)`: `k` falls in `m >= 1` runs (`None`: not
+    /// reported). Independent of `value`: a run that fell may still have a measured value.
+    pub falls: Option<(u32, u32)>,
 }
 
 impl Outcome {
@@ -98,6 +101,7 @@ impl Outcome {
             Outcome {
                 value: Some(y),
                 reason: None,
+                falls: None,
             }
         } else {
             Outcome::failed(Some(format!("non-finite value {y}")))
@@ -109,7 +113,20 @@ impl Outcome {
         Outcome {
             value: None,
             reason,
+            falls: None,
         }
+    }
+
+    /// The same outcome with `k` falls in `m` runs; an error unless `m >= 1` and `k <= m`.
+    pub fn with_falls(mut self, k: u32, m: u32) -> Result<Outcome> {
+        if m == 0 || k > m {
+            return Err(Error::invalid(
+                "falls",
+                format!("need k falls of m >= 1 runs with 0 <= k <= m, got {k}/{m}"),
+            ));
+        }
+        self.falls = Some((k, m));
+        Ok(self)
     }
 }
 

@@ -490,6 +490,25 @@ impl Study {
         Ok(())
     }
 
+    /// The fall data of the finished trials, in the order they were told: points (user
+    /// units, row-major n × d), falls `k` and runs `m` per trial. Trials that reported no
+    /// falls and retracted ones are left out.
+    pub fn fall_data(&self) -> (Vec<f64>, Vec<u32>, Vec<u32>) {
+        let (mut x, mut k, mut m) = (Vec::new(), Vec::new(), Vec::new());
+        for &id in &self.told {
+            let Ok(t) = self.ledger.get(id) else { continue };
+            if !t.state.is_finished() {
+                continue;
+            }
+            if let Some((ki, mi)) = t.outcome.as_ref().and_then(|o| o.falls) {
+                x.extend_from_slice(&t.x);
+                k.push(ki);
+                m.push(mi);
+            }
+        }
+        (x, k, m)
+    }
+
     /// The recommendation (see [`Optimizer::recommend`]).
     pub fn recommend(&mut self) -> Result<Recommendation> {
         if self.opt.n_obs() == 0 {

@@ -243,14 +243,19 @@ fn state_from(state: &Bound<'_, PyDict>) -> PyResult<OptimizerState> {
     })
 }
 
-fn outcome(y: Option<f64>, reason: Option<String>) -> Outcome {
-    match y {
+fn outcome(y: Option<f64>, reason: Option<String>, falls: Option<(u32, u32)>) -> PyResult<Outcome> {
+    let o = match y {
         Some(v) if v.is_finite() => Outcome {
             value: Some(v),
             reason,
+            falls: None,
         },
         Some(v) => Outcome::failed(reason.or_else(|| Some(format!("non-finite value {v}")))),
         None => Outcome::failed(reason),
+    };
+    match falls {
+        Some((k, m)) => o.with_falls(k, m).map_err(to_py_err),
+        None => Ok(o),
     }
 }
 
@@ -262,6 +267,7 @@ fn trial_dict<'py>(py: Python<'py>, t: &Trial) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("status", t.state.name())?;
     d.set_item("y", t.outcome.as_ref().and_then(|o| o.value))?;
     d.set_item("reason", t.outcome.as_ref().and_then(|o| o.reason.clone()))?;
+    d.set_item("falls", t.outcome.as_ref().and_then(|o| o.falls))?;
     let runs: Vec<(Option<f64>, Option<String>)> =
         t.runs.iter().map(|r| (r.value, r.reason.clone())).collect();
     d.set_item("runs", runs)?;
@@ -419,9 +425,17 @@ impl PyStudy {
     }
 
     /// Replace the result of finished trial `id`.
-    #[pyo3(signature = (id, y, reason=None))]
-    fn amend(&mut self, id: u64, y: Option<f64>, reason: Option<String>) -> PyResult<()> {
-        self.inner.amend(id, outcome(y, reason)).map_err(to_py_err)
+    #[pyo3(signature = (id, y, reason=None, falls=None))]
+    fn amend(
+        &mut self,
+        id: u64,
+        y: Option<f64>,
+        reason: Option<String>,
+        falls: Option<(u32, u32)>,
+    ) -> PyResult<()> {
+        self.inner
+            .amend(id, outcome(y, reason, falls)?)
+            .map_err(to_py_err)
     }
 
     /// Give up open trial `id`.

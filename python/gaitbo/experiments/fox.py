@@ -577,9 +577,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    from gaitbo.journal import _clean
+    from gaitbo.journal import json_safe
 
-    path.write_text(json.dumps(_clean(obj), indent=2) + "\n")
+    path.write_text(json.dumps(json_safe(obj), indent=2) + "\n")
 
 
 def run(args: argparse.Namespace) -> int:
