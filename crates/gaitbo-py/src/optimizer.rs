@@ -405,18 +405,25 @@ impl PyStudy {
             .map_err(to_py_err)
     }
 
-    /// The result of open trial `id`: `y` (None or non-finite = failed) and a reason.
-    #[pyo3(signature = (id, y, reason=None, replay=false))]
+    /// The result of open trial `id`: `y` (None or non-finite = failed), a reason, and
+    /// optionally `falls = (k, m)`: k of its m runs fell.
+    #[pyo3(signature = (id, y, reason=None, replay=false, falls=None))]
     fn tell(
         &mut self,
         id: u64,
         y: Option<f64>,
         reason: Option<String>,
         replay: bool,
+        falls: Option<(u32, u32)>,
     ) -> PyResult<()> {
         self.inner
-            .tell(id, outcome(y, reason), replay)
+            .tell(id, outcome(y, reason, falls)?, replay)
             .map_err(to_py_err)
+    }
+
+    /// `(X (n, d) row-major list, k, m)`: the falls reported by finished trials, in tell order.
+    fn fall_data(&self) -> (Vec<f64>, Vec<u32>, Vec<u32>) {
+        self.inner.fall_data()
     }
 
     /// Withdraw the result of finished trial `id`.
@@ -447,7 +454,7 @@ impl PyStudy {
     #[pyo3(signature = (id, y, reason=None))]
     fn add_run(&mut self, id: u64, y: Option<f64>, reason: Option<String>) -> PyResult<()> {
         self.inner
-            .add_run(id, outcome(y, reason))
+            .add_run(id, outcome(y, reason, None)?)
             .map_err(to_py_err)
     }
 
