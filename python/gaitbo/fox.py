@@ -46,6 +46,7 @@ import numpy as np
 from gaitbo._errors import core as _core
 
 __all__ = [
+    "CHECK_SEED",
     "BOUNDS",
     "HAND_TUNED",
     "PARAMETERS",
@@ -87,6 +88,10 @@ BOUNDS.flags.writeable = False
 HAND_TUNED: np.ndarray = np.array(_core.fox_hand_tuned(), dtype=float)
 """A hand-found gait that walks (see docs/fox-sim.md)."""
 HAND_TUNED.flags.writeable = False
+
+CHECK_SEED = 1_000_000_007
+"""Base seed of the long verification walks of a recommended gait (``gaitbo fox``'s check and
+the dashboard's animation): disjoint from every optimization's seeds."""
 
 _METRICS = (
     "distance",

@@ -538,11 +538,10 @@ def _slices(
 
 def _fox_animation(x: Sequence[float]) -> dict[str, Any]:
     """A simulated walk of gait ``x`` for the stick-figure animation: hip, knees, feet (m) and
-    foot contacts at :data:`ANIMATION_FPS`, seed :data:`gaitbo.experiments.fox.CHECK_SEED`."""
+    foot contacts at :data:`ANIMATION_FPS`, seed :data:`gaitbo.fox.CHECK_SEED`."""
     from gaitbo import fox
-    from gaitbo.experiments.fox import CHECK_SEED
 
-    run = fox.simulate(list(x), seed=CHECK_SEED, record=True, duration=ANIMATION_SECONDS)
+    run = fox.simulate(list(x), seed=fox.CHECK_SEED, record=True, duration=ANIMATION_SECONDS)
     t = np.asarray(run.t, dtype=float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0 / ANIMATION_FPS
     step = max(1, int(round(1.0 / (ANIMATION_FPS * dt))))
@@ -553,7 +552,7 @@ def _fox_animation(x: Sequence[float]) -> dict[str, Any]:
 
     return {
         "fps": 1.0 / (dt * step),
-        "seed": CHECK_SEED,
+        "seed": fox.CHECK_SEED,
         "duration": ANIMATION_SECONDS,
         "speed": float(run.mean_velocity),
         "fell": bool(run.fell),

@@ -69,8 +69,8 @@ WALK_SPEED = 0.1
 
 BASELINES = ("none", "random", "grid", "hand", "all")
 
-CHECK_SEED = 1_000_000_007
-"""Base seed of the long verification walks (disjoint from every optimization's seeds)."""
+CHECK_SEED = fox.CHECK_SEED
+"""Base seed of the long verification walks (:data:`gaitbo.fox.CHECK_SEED`)."""
 
 ASSESS_SEED = 2_000_000_011
 """Base seed of the benchmarks' assessment runs, ``check_gait(x, duration=12.0, n_seeds=n,
