@@ -298,6 +298,7 @@ def test_resume_of_a_journal_without_output_transform_uses_the_log_tail(tmp_path
     lines = path.read_text().splitlines()
     header = json.loads(lines[0])
     del header["config"]["output_transform"]
+    del header["config_version"]  # as written before the settings had a version
     path.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n")
     assert BayesOpt.resume(path).output_transform == "log-tail"
 
