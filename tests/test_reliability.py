@@ -21,7 +21,6 @@ import time
 import numpy as np
 import pytest
 from gaitbo import BayesOpt, GaussianProcess, minimize, testfns
-from gaitbo._errors import as_exception as _as_exception
 from gaitbo.journal import read_journal
 
 #: The penalty margin documented for ``on_error="penalize"`` (worst + 0.1 * spread).
@@ -101,14 +100,12 @@ def _flaky(kind):
                 return math.nan
             if kind == "inf":
                 return math.inf
-            if kind == "string":
-                return "broken"
         return _quad(x)
 
     return f
 
 
-@pytest.mark.parametrize("kind", ["raise", "nan", "inf", "string"])
+@pytest.mark.parametrize("kind", ["raise", "nan", "inf"])
 def test_failed_evaluation_is_journaled_and_penalized(kind, tmp_path):
     path = tmp_path / "j.jsonl"
     res = minimize(_flaky(kind), [(0, 1), (0, 1)], n_evals=6, n_init=4, seed=1, journal=path)
@@ -116,7 +113,7 @@ def test_failed_evaluation_is_journaled_and_penalized(kind, tmp_path):
     c = read_journal(path)
     failed = [t for t in c.trials if t.status == "failed"]
     assert len(failed) == 1 and failed[0].id == 2 and failed[0].y is None
-    expect = {"raise": "robot fell over", "nan": "nan", "inf": "inf", "string": "broken"}[kind]
+    expect = {"raise": "robot fell over", "nan": "nan", "inf": "inf"}[kind]
     assert expect in failed[0].reason
     # The documented penalty: worst + PENALTY_MARGIN * (worst - best) of the values before it.
     ok_before = [t.y for t in c.in_tell_order[:2]]
@@ -230,58 +227,6 @@ def test_optimizer_survives_hostile_observations():
     one = BayesOpt([(0, 1)], n_init=0, seed=0)
     one.tell([0.3], 7.0)  # a single observation
     assert 0 <= one.ask()[0] <= 1
-
-
-def test_rust_panic_becomes_runtime_error():
-    # PyO3 raises pyo3_runtime.PanicException (a BaseException) for a Rust panic; the
-    # background-call wrapper turns it into a RuntimeError naming the panic.
-    PanicException = type("PanicException", (BaseException,), {})
-    err = _as_exception(PanicException("index out of bounds"))
-    assert isinstance(err, RuntimeError) and "panic" in str(err)
-    assert isinstance(err.__cause__, PanicException)
-    plain = ValueError("x")
-    assert _as_exception(plain) is plain
-
-
-PanicException = type("PanicException", (BaseException,), {})  # as pyo3_runtime's
-
-
-class _Panics:
-    """Stands in for a Rust object or module: every method call panics."""
-
-    dim = 1
-
-    def __getattr__(self, name):
-        def method(*args, **kwargs):
-            raise PanicException(f"{name}: index out of bounds")
-
-        return method
-
-
-def test_every_rust_entry_point_turns_a_panic_into_runtime_error(monkeypatch):
-    import gaitbo._core
-    from gaitbo import direct, fox, lbfgs
-    from gaitbo.problems import StochasticLQR
-
-    gp = GaussianProcess(optimize=False).fit([[0.0], [1.0]], [0.0, 1.0])
-    object.__setattr__(gp._model, "_target", _Panics())
-    lqr = StochasticLQR(seed=0)
-    object.__setattr__(lqr._core, "_target", _Panics())
-    # Functions of the extension module itself: the package's guarded view looks them up at
-    # every call.
-    for name in ("direct", "lbfgs_minimize", "fox_simulate"):
-        monkeypatch.setattr(gaitbo._core, name, getattr(_Panics(), name))
-    calls = {
-        "GaussianProcess.predict": lambda: gp.predict([[0.5]]),
-        "direct": lambda: direct(_quad, [(0.0, 1.0)], max_evals=10),
-        "lbfgs": lambda: lbfgs(_quad, [0.5], bounds=[(0.0, 1.0)]),
-        "fox.simulate": lambda: fox.simulate(fox.HAND_TUNED, seed=0),
-        "StochasticLQR": lambda: lqr(np.zeros(lqr.dim)),
-    }
-    for what, call in calls.items():
-        with pytest.raises(RuntimeError, match="Rust core \\(panic\\)") as info:
-            call()
-        assert isinstance(info.value.__cause__, PanicException), what
 
 
 # ---------------------------------------------------------------------- Ctrl-C

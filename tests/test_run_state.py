@@ -212,7 +212,8 @@ def test_one_element_results_are_scalars(value):
 
 
 @pytest.mark.parametrize(
-    "value, kind", [(None, "NoneType"), ((1.0, 5), "tuple"), (np.ones(2), "shape (2,)")]
+    "value, kind",
+    [(None, "NoneType"), ((1.0, 5), "tuple"), (np.ones(2), "shape (2,)"), ("broken", "str")],
 )
 def test_a_result_of_the_wrong_type_fails_at_the_first_evaluation(value, kind, tmp_path):
     path = tmp_path / "j.jsonl"

@@ -7,7 +7,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from gaitbo._errors import core as _core
+from gaitbo import _core
 from gaitbo._result import OptimizeResult
 
 __all__ = ["direct"]

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo._errors import core as _core
+from gaitbo import _core
 from gaitbo._interrupt import call_interruptibly
 
 __all__ = ["GaussianProcess", "default_bounds", "default_prior"]

@@ -43,7 +43,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from gaitbo._errors import core as _core
+from gaitbo import _core
 
 __all__ = [
     "CHECK_SEED",

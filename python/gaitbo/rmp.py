@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo._errors import core as _core
+from gaitbo import _core
 
 __all__ = [
     "CHANNELS",
