@@ -1,4 +1,4 @@
-"""The real-robot loop (issue 4), end to end from subprocesses: suggest -> observe -> status,
+"""The real-robot loop end to end from subprocesses: suggest -> observe -> status,
 the interactive session driven through stdin, SIGKILLs in the middle, and bad input.
 
 The "robot" is a known function measured with noise by the test; every value the test enters
@@ -63,6 +63,31 @@ def lab(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
     )
 
 
+BATCH = r"""
+import contextlib, io, json, sys
+from gaitbo.lab import main
+results = []
+for argv in json.loads(sys.stdin.read()):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as exc:  # argparse
+            rc = exc.code
+    results.append({"rc": rc, "out": out.getvalue(), "err": err.getvalue()})
+print(json.dumps(results))
+"""
+
+
+def lab_batch(*commands) -> list[dict]:
+    """Run lab commands one after the other in one child process (one interpreter start)."""
+    argvs = [[str(a) for a in c] for c in commands]
+    r = subprocess.run([sys.executable, "-c", BATCH], input=json.dumps(argvs),
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
 def ok(*args: str) -> str:
     r = lab(*args)
     assert r.returncode == 0, f"{args}: rc={r.returncode}\n{r.stdout}\n{r.stderr}"
@@ -118,7 +143,7 @@ def test_fox_space_example_matches_the_simulator_parameters():
         ({"objective": {"runs": 3}}, "missing key 'direction'"),
         ({"objective": {"direction": "up"}}, "got 'up'"),
         ({"objective": {"direction": "maximize", "runs": 0}}, "runs must be an integer >= 1"),
-        ({"optimizer": {"acquisition": "foo"}}, r"\[optimizer\]: acquisition: unknown value 'foo'"),
+        ({"optimizer": {"acquisition": "foo"}}, r'\[optimizer\]: invalid `acquisition`: .*"foo"'),
         ({"optimizer": {"n_init": 2.5}}, "n_init must be int, got 2.5"),
         ({"optimizer": {"seeds": 1}}, "unknown key 'seeds'"),
         ({"optimizer": {"on_error": "raise"}}, "on_error = 'raise'"),
@@ -227,7 +252,10 @@ def test_bad_observe_input_records_nothing(tmp_path, space):
     ok("suggest", "--space", space, "--journal", j)
     before = j.read_bytes()
     cases = [
-        (["--value", "fast"], "invalid float value: 'fast'"),
+        (["--value", "fast"], "argument --value: not a number: 'fast'"),
+        (["--value", "1_0"], "'1_0' contains '_'"),
+        (["--value", "0,31"], "has a decimal comma; use a point (0.31)"),
+        (["--info", "runs=3", "--value", "0.1"], "--info: key 'runs' is reserved"),
         (["--value", "nan"], "need a finite number"),
         (["--runs", "0.1", "inf"], "need a finite number"),
         (["--value", "0.1", "--runs", "0.1"], "not both"),
@@ -237,19 +265,23 @@ def test_bad_observe_input_records_nothing(tmp_path, space):
         (["--id", "9", "--value", "0.1"], "no trial 9"),
         (["--info", "energy", "--value", "0.1"], "KEY=VALUE"),
     ]
-    for extra, message in cases:
-        r = lab("observe", "--journal", j, *extra)
-        assert r.returncode == 2 and message in r.stderr, (extra, r.stderr)
-    assert j.read_bytes() == before
-    ok("observe", "--journal", j, "--value", "0.2")
-    r = lab("observe", "--journal", j, "--value", "0.3")
-    assert r.returncode == 2 and "no pending trial" in r.stderr
-    r = lab("status", "--journal", tmp_path / "missing.jsonl")
-    assert r.returncode == 2 and "does not exist" in r.stderr
     other = tmp_path / "other.toml"
     other.write_text(SPACE.replace("high = 180", "high = 170"))
-    r = lab("suggest", "--space", other, "--journal", j)
-    assert r.returncode == 2 and "start a new journal" in r.stderr
+    results = lab_batch(*[["observe", "--journal", j, *extra] for extra, _ in cases])
+    for (extra, message), r in zip(cases, results):
+        assert r["rc"] == 2 and message in r["err"], (extra, r)
+    assert j.read_bytes() == before
+    recorded, no_pending, missing, other_space = lab_batch(
+        ["observe", "--journal", j, "--value", "0.2"],
+        ["observe", "--journal", j, "--value", "0.3"],
+        ["status", "--journal", tmp_path / "missing.jsonl"],
+        ["suggest", "--space", other, "--journal", j],
+    )
+    assert recorded["rc"] == 0
+    assert no_pending["rc"] == 2 and "no pending trial" in no_pending["err"]
+    assert missing["rc"] == 3 and "does not exist" in missing["err"]
+    assert not (tmp_path / "missing.jsonl.lock").exists()  # a read creates nothing
+    assert other_space["rc"] == 2 and "start a new journal" in other_space["err"]
     assert list(told(j)) == [0] and told(j)[0]["info"]["measured"] == 0.2
 
 
@@ -513,23 +545,6 @@ def test_main_in_process_returns_exit_codes(tmp_path, space, capsys):
     assert main(["observe", "--journal", str(j), "--value", "0.3"]) == 2
     assert "no pending trial" in capsys.readouterr().err
     assert main([]) == 2
-
-
-def test_session_and_observe_in_two_terminals(tmp_path, space):
-    j = tmp_path / "j.jsonl"
-    s = Session("--space", space, "--journal", j)
-    s.expect("# trial 0 (init)")
-    s.expect("run 1/3")
-    ok("observe", "--journal", j, "--value", "0.3")  # someone records trial 0 elsewhere
-    s.send("0.2")  # the session notices instead of recording a second result
-    s.expect("trial 0 was recorded by another command; moving on")
-    s.expect("# trial 1 (init)")
-    s.expect("run 1/3")
-    assert s.close() == 0
-    tells = told(j)
-    assert list(tells) == [0] and tells[0]["info"]["measured"] == 0.3
-    assert _runs_of(j, 0) == []
-    assert json.loads(ok("status", "--journal", j, "--json"))["n_pending"] == 1
 
 
 def test_without_tomllib_or_tomli_the_error_says_what_to_install(monkeypatch, space):

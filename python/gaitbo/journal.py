@@ -82,6 +82,7 @@ STATUSES = ("pending", "ok", "failed", "retracted")
 __all__ = [
     "Journal",
     "JournalError",
+    "JournalInUseError",
     "Contents",
     "Trial",
     "read_journal",
@@ -105,6 +106,11 @@ class JournalError(ValueError):
         self.problem = problem
         where = f"journal {self.path}" + (f", line {line}" if line is not None else "")
         super().__init__(f"{where}: {problem}")
+
+
+class JournalInUseError(RuntimeError):
+    """The journal is held by another process that owns it exclusively (a running
+    ``minimize`` or script); the message names the holder."""
 
 
 class _Bad(Exception):

@@ -1,23 +1,52 @@
 """Tuning a real robot: the ask/tell loop across processes, across a day, with a person in it.
 
-Four commands share one journal (see ``docs/robot.md`` for the guide):
+Six commands share one journal (see ``docs/robot.md`` for the guide):
 
 ``gaitbo suggest --space space.toml --journal trials.jsonl``
     Print the parameters to try next (and record them as a *pending* trial). While a trial is
     pending, ``suggest`` prints that trial again; ``--new`` / ``--batch N`` hand out more.
 ``gaitbo observe --journal trials.jsonl --value V`` (or ``--runs V1 V2 V3``, or ``--failed``)
-    Record the measured result of the oldest pending trial (or ``--id K``).
+    Record the measured result of the oldest pending trial (or ``--id K``). Runs a session
+    recorded for that trial before are merged with the given ones.
 ``gaitbo status --journal trials.jsonl``
     The table of trials and the current recommendation (``--json`` for scripts).
 ``gaitbo session --space space.toml --journal trials.jsonl``
     Interactive: asks the operator for every run of every trial at a prompt and records each
     answer the moment it is typed; closing the terminal at any point loses nothing.
+``gaitbo retract --journal trials.jsonl --id K`` / ``gaitbo amend --journal ... --id K --value V``
+    Append-only corrections: the trial's result is withdrawn or replaced; ``status`` and the
+    model use the corrected data, the original records stay in the journal.
 
 Values are entered in the user's direction (``maximize`` a walking speed): the journal's ``y``
 is the value the minimizer sees (negated for ``maximize``), ``info.measured`` the value as
-entered, ``info.runs`` the individual runs. Every read-modify-write of the journal holds an
-exclusive lock on ``<journal>.lock``, so commands in several terminals never hand out the same
-trial twice or record one result twice.
+entered, ``info.runs`` the individual runs. Numbers are read strictly: ``1_0``, ``0,5``,
+``0x1``, non-ASCII digits, ``nan`` and ``inf`` are refused, with the reason.
+
+Several commands may work on one journal at once. Every read-modify-write holds an exclusive
+lock on ``<journal>.lock``, so no trial is handed out or recorded twice. A session *claims*
+the trial it shows (a ``claim`` record with its owner ``host:pid``): another session, a
+``suggest`` or an ``observe`` without ``--id`` leaves it alone, and ``observe --id`` on it is
+refused (exit 4) unless ``--force``. The claim ends when the trial is recorded or the session
+stops; a claim whose process is gone (same host, pid not running) is released by the next
+command that meets it, with a message.
+
+Exit status of every lab command:
+
+====  ===================================================================================
+0     success
+1     internal error (a bug: the one-line message names the exception)
+2     bad input: a bad flag, value, space file or request (e.g. no pending trial)
+3     journal problem: missing, empty, not a journal, damaged, unreadable or unwritable
+4     in use: the trial is claimed by a running session (``observe --id K --force``
+      records it anyway), or a Python run (``minimize``) holds the journal
+130   interrupted (Ctrl-C); everything recorded so far is kept
+141   the output pipe was closed (e.g. ``gaitbo status | head``); nothing is lost
+====  ===================================================================================
+
+Errors are one line on stderr, ``gaitbo COMMAND: error: ...`` (no traceback); when a
+command that records (``observe``, ``amend``, ``retract``) fails before writing, the line
+ends with ``(nothing recorded)``. Warnings (a torn last line, ...) are one line each,
+``gaitbo COMMAND: warning: ...``.
 """
 
 from __future__ import annotations
@@ -28,15 +57,18 @@ import json
 import math
 import os
 import re
+import socket
 import sys
-from collections.abc import Iterator, Sequence
+import tempfile
+import warnings
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from gaitbo._bayesopt import BayesOpt
-from gaitbo.journal import Contents, Journal, Trial, read_journal
+from gaitbo._bayesopt import BayesOpt, Config
+from gaitbo.journal import Contents, Journal, JournalError, JournalInUseError, Trial, read_journal
 
 try:  # POSIX advisory locks; absent on Windows, where a single operator is assumed.
     import fcntl as _fcntl
@@ -44,18 +76,45 @@ except ImportError:  # pragma: no cover
     _fcntl = None
 
 __all__ = [
+    "EXIT_OK",
+    "EXIT_ERROR",
+    "EXIT_USAGE",
+    "EXIT_JOURNAL",
+    "EXIT_IN_USE",
+    "EXIT_INTERRUPTED",
+    "EXIT_PIPE",
+    "RESERVED_INFO_KEYS",
+    "InUseError",
     "Objective",
     "Parameter",
     "Space",
     "add_parsers",
+    "cmd_amend",
     "cmd_observe",
+    "cmd_retract",
     "cmd_session",
     "cmd_status",
     "cmd_suggest",
     "load_space",
     "main",
+    "parse_number",
     "parse_space",
 ]
+
+#: Exit status: success.
+EXIT_OK = 0
+#: Exit status: internal error (a bug).
+EXIT_ERROR = 1
+#: Exit status: bad input (flag, value, space file, request).
+EXIT_USAGE = 2
+#: Exit status: the journal is missing, empty, not a journal, damaged or unreadable.
+EXIT_JOURNAL = 3
+#: Exit status: the trial is claimed by a running session.
+EXIT_IN_USE = 4
+#: Exit status: interrupted (Ctrl-C).
+EXIT_INTERRUPTED = 130
+#: Exit status: the output pipe was closed by its reader.
+EXIT_PIPE = 141
 
 #: Settings of ``[optimizer]`` in a space file and the type each must have; the values are
 #: checked by :class:`gaitbo.BayesOpt` (errors are reported with the file and the key).
@@ -78,6 +137,79 @@ DIRECTIONS = ("maximize", "minimize")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 #: Answers of the session prompt that mean "this run failed" (optionally followed by a reason).
 FAILED_WORDS = ("f", "fail", "failed", "fell")
+#: ``info`` keys a lab trial's result carries itself (and the journal's own field names):
+#: ``--info`` cannot set them, so extra criteria never overwrite the trial's own data.
+RESERVED_INFO_KEYS: dict[str, str] = {
+    "measured": "the value as entered",
+    "runs": "the runs of the trial",
+    "direction": "the objective's direction",
+    "objective": "the objective's name",
+    "unit": "the objective's unit",
+    **{
+        k: "a field of the journal's records"
+        for k in (
+            "type",
+            "id",
+            "x",
+            "y",
+            "status",
+            "reason",
+            "info",
+            "duration",
+            "source",
+            "time",
+            "run",
+            "value",
+            "owner",
+        )
+    },
+}
+
+
+class InUseError(RuntimeError):
+    """The trial (or journal) is being used by another running command (exit status 4)."""
+
+
+# ---------------------------------------------------------------------------- numbers
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
+def parse_number(text: str, what: str = "value") -> float:
+    """``text`` as a finite float, read strictly (surrounding spaces are ignored).
+
+    Python's ``float`` also accepts ``1_0`` (as 10), non-ASCII digits, ``nan`` and
+    ``infinity``; a measurement typed at a robot must not be read as something else, so these
+    raise ``ValueError`` naming ``what``, the text and the reason. Decimal commas (``0,5``)
+    and hexadecimal are refused too.
+    """
+    s = text.strip()
+    if not s:
+        raise ValueError(f"{what}: empty; need a number")
+    if "_" in s:
+        raise ValueError(
+            f"{what}: {text!r} contains '_'; type the number without it (Python would read "
+            f"'1_0' as 10, which may not be what was meant)"
+        )
+    if "," in s and _NUMBER.fullmatch(s.replace(",", ".", 1)):
+        raise ValueError(
+            f"{what}: {text!r} has a decimal comma; use a point ({s.replace(',', '.', 1)})"
+        )
+    if not _NUMBER.fullmatch(s):
+        if s.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+            raise ValueError(f"{what}: need a finite number, got {text!r}")
+        raise ValueError(f"{what}: not a number: {text!r}")
+    v = float(s)
+    if not math.isfinite(v):
+        raise ValueError(f"{what}: {text!r} is too large to be a finite number")
+    return v
+
+
+def _number_arg(text: str) -> float:
+    """argparse ``type=`` for measured values (``parse_number``)."""
+    try:
+        return parse_number(text, "value")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("value: ")) from None
 
 
 # ---------------------------------------------------------------------------- the space file
@@ -147,34 +279,50 @@ class Space:
 
     @classmethod
     def from_journal(cls, contents: Contents) -> Space:
-        """The space a journal was recorded with: its ``lab`` record, else its header (then the
-        objective is an unnamed minimization with one run per trial, as for Python runs)."""
-        header_space = contents.header.get("space", {})
-        names = list(header_space.get("names") or [])
+        """The space a journal was recorded with: its ``lab`` set-up, else its header (then the
+        objective is an unnamed minimization with one run per trial, as for Python runs).
+
+        Raises :class:`gaitbo.journal.JournalError` naming the line of a malformed set-up.
+        """
+        header_space = contents.header.get("space") or {}
         bounds = header_space.get("bounds") or []
-        if not names:
-            names = [f"x{i}" for i in range(len(bounds))]
+        names = list(header_space.get("names") or [f"x{i}" for i in range(len(bounds))])
         lab = contents.lab
         if lab is None:
             params = tuple(Parameter(n, float(lo), float(hi)) for n, (lo, hi) in zip(names, bounds))
             return cls(params, Objective(), {}, source="")
-        params = tuple(
-            Parameter(
-                str(p["name"]),
-                float(p["low"]),
-                float(p["high"]),
-                str(p.get("unit", "")),
-                str(p.get("description", "")),
+        try:
+            params = tuple(
+                Parameter(
+                    str(p["name"]),
+                    float(p["low"]),
+                    float(p["high"]),
+                    str(p.get("unit", "")),
+                    str(p.get("description", "")),
+                )
+                for p in lab["parameters"]
             )
-            for p in lab["parameters"]
-        )
-        o = lab.get("objective", {})
-        obj = Objective(
-            str(o.get("name", "objective")),
-            str(o.get("unit", "")),
-            str(o.get("direction", "minimize")),
-            int(o.get("runs", 1)),
-        )
+            o = lab.get("objective", {})
+            obj = Objective(
+                str(o.get("name", "objective")),
+                str(o.get("unit", "")),
+                str(o.get("direction", "minimize")),
+                int(o.get("runs", 1)),
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise JournalError(
+                contents.path or "?",
+                contents.lab_line,
+                f"the lab set-up (parameters, objective) is malformed: {type(exc).__name__}: {exc}",
+            ) from None
+        if obj.direction not in DIRECTIONS or obj.runs < 1 or [p.name for p in params] != names:
+            raise JournalError(
+                contents.path or "?",
+                contents.lab_line,
+                f"the lab set-up does not match the header: parameters "
+                f"{[p.name for p in params]} (header {names}), direction {obj.direction!r}, "
+                f"runs {obj.runs}",
+            )
         return cls(params, obj, {}, source=str(lab.get("space_file", "")))
 
 
@@ -287,8 +435,21 @@ def load_space(path: str | os.PathLike[str]) -> Space:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ValueError(f"space: file {p!r} not found") from None
+    except IsADirectoryError:
+        raise ValueError(f"space: {p!r} is a directory, not a space file") from None
+    except OSError as exc:
+        raise ValueError(f"space: cannot read {p!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"space: {p} is not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"space: {p} is not valid TOML: {exc}") from None
+        hint = ""
+        with contextlib.suppress(OSError):
+            with open(p, "rb") as fh:
+                if fh.read(16).lstrip().startswith(b'{"type":'):
+                    hint = " (it looks like a journal: pass it as --journal)"
+        raise ValueError(f"space: {p} is not valid TOML: {exc}{hint}") from None
     return parse_space(data, source=p)
 
 
@@ -301,15 +462,119 @@ def _build(space: Space, journal: str | None, **extra: Any) -> BayesOpt:
         raise ValueError(f"{space.source} [optimizer]: {exc}") from None
 
 
+# ---------------------------------------------------------------------------- the engine
+def _resume(
+    journal: str,
+    contents: Contents,
+    overrides: dict[str, Any],
+    settings: dict[str, Any],
+    allow_changes: bool,
+    read_only: bool,
+) -> BayesOpt:
+    """The optimizer replayed from ``journal``, held shared (the lab commands coordinate
+    among themselves, under the lab lock and with claims); ``settings`` are a space file's
+    [optimizer] table, refused where they differ from the journal's unless ``allow_changes``
+    (then the engine journals the change)."""
+    changes = _setting_changes(contents, settings) if settings else []
+    if changes and not allow_changes:
+        diff = ", ".join(f"{k}: {old!r} in the journal, {new!r} in the space file"
+                         for k, old, new in changes)  # fmt: skip
+        raise ValueError(
+            f"space: the [optimizer] settings differ from those {journal} was recorded with "
+            f"({diff}); put them back, or pass --allow-changes to continue with the new ones "
+            "(the change is recorded in the journal)"
+        )
+    kw: dict[str, Any] = dict(overrides)
+    if read_only:
+        kw["read_only"] = True
+    else:
+        kw["exclusive"] = False
+    if changes:
+        kw.update({k: settings[k] for k, _old, _new in changes}, allow_changes=True)
+    with warnings.catch_warnings(), contextlib.redirect_stdout(sys.stderr):
+        # The lab prints the journal's read warnings itself (one line each).
+        warnings.filterwarnings("ignore", message="gaitbo: ", category=RuntimeWarning)
+        try:
+            return BayesOpt.resume(journal, **kw)
+        except RuntimeError as exc:
+            # An exclusive run (minimize) holds the journal. The engine's hold raises a plain
+            # RuntimeError with this wording until it raises JournalInUseError.
+            if isinstance(exc, JournalInUseError) or " is in use by " in str(exc):
+                raise InUseError(str(exc)) from None
+            raise
+
+
+def _setting_changes(contents: Contents, settings: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """``(name, journal's value, space file's value)`` for each setting that differs: the
+    journal's settings are its header's with its ``config`` records applied."""
+    header = contents.header
+    try:
+        cfg = Config.from_journal(header.get("config") or {}, int(header.get("config_version", 1)))
+        for rec in contents.config_changes:
+            cfg = cfg.replace(**{k: new for k, (_old, new) in rec["changes"].items()})
+    except ValueError as exc:
+        raise JournalError(contents.path or "?", 1, f"header settings: {exc}") from None
+    return [tuple(d) for d in cfg.diff(cfg.replace(**settings))]
+
+
+def _tell(
+    run: _Run,
+    t: Trial,
+    value: float | None,
+    runs: list[float] | None,
+    failed: bool,
+    reason: str | None,
+    extra: dict[str, Any] | None = None,
+) -> None:
+    """Record trial ``t``'s result: ``value`` in the user's direction, or a failure."""
+    info = _result_info(run.space.objective, value, runs, extra)
+    y = None if failed or value is None else run.space.objective.sign * value
+    run.opt.tell(t.x, y, id=t.id, failed=failed, reason=reason if failed else None, info=info)
+    _WROTE[0] = True
+
+
+def _result_info(
+    obj: Objective, value: float | None, runs: list[float] | None, extra: dict[str, Any] | None
+) -> dict[str, Any]:
+    info: dict[str, Any] = {"objective": obj.name, "unit": obj.unit, "direction": obj.direction}
+    if runs is not None:
+        info["runs"] = runs
+    if value is not None:
+        info["measured"] = value
+    info.update(extra or {})
+    return info
+
+
+def _recommend(opt: BayesOpt) -> tuple[np.ndarray, float, float] | None:
+    try:
+        return opt.recommend()
+    except ValueError:  # no observation yet
+        return None
+
+
 # ---------------------------------------------------------------------------- journal access
 @contextlib.contextmanager
-def _locked(journal: str) -> Iterator[None]:
-    """Hold the exclusive lab lock of ``journal`` (``<journal>.lock``, never deleted)."""
+def _locked(journal: str, create: bool = False) -> Iterator[None]:
+    """Hold the exclusive lab lock of ``journal`` (``<journal>.lock``, never deleted).
+
+    Without ``create``, a journal that does not exist is an error before anything (the lock
+    file, a folder) is created.
+    """
+    if not create and not os.path.exists(journal):
+        raise JournalError(
+            journal,
+            None,
+            f"does not exist; start it with `gaitbo suggest --space SPACE.toml --journal "
+            f"{journal}`",
+        )
+    parent = os.path.dirname(os.path.abspath(journal))
+    if not os.path.isdir(parent):
+        if os.path.exists(parent):
+            raise JournalError(journal, None, f"cannot be created: {parent} is not a folder")
+        os.makedirs(parent, exist_ok=True)
     if _fcntl is None:  # pragma: no cover
         yield
         return
-    parent = os.path.dirname(os.path.abspath(journal))
-    os.makedirs(parent, exist_ok=True)
     fd = os.open(journal + ".lock", os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:
@@ -334,19 +599,47 @@ class _Run:
     contents: Contents
     space: Space
 
+    def trial(self, tid: int) -> Trial | None:
+        return next((t for t in self.contents.trials if t.id == tid), None)
 
-def _same_space(a: Space, b: Space) -> bool:
-    return (
-        a.names == b.names
-        and a.bounds == b.bounds
-        and a.objective.direction == b.objective.direction
-    )
+
+def _space_differences(file_space: Space, space: Space) -> tuple[list[str], list[str]]:
+    """(refused, recorded): differences between a space file and a journal's set-up."""
+    refused: list[str] = []
+    if file_space.names != space.names or file_space.bounds != space.bounds:
+        refused.append(
+            f"parameters {file_space.names} with bounds {file_space.bounds} (the journal: "
+            f"{space.names}, {space.bounds})"
+        )
+    else:
+        for a, b in zip(file_space.parameters, space.parameters):
+            if a.unit != b.unit:
+                refused.append(
+                    f"the unit of {a.name} is {a.unit!r} (the journal's values are in {b.unit!r})"
+                )
+    fo, jo = file_space.objective, space.objective
+    if fo.direction != jo.direction:
+        refused.append(
+            f"direction {fo.direction!r} (the journal's values were measured to {jo.direction})"
+        )
+    if fo.unit != jo.unit:
+        refused.append(f"objective unit {fo.unit!r} (the journal's values are in {jo.unit!r})")
+    if fo.name != jo.name:
+        refused.append(f"objective {fo.name!r} (the journal's values are of {jo.name!r})")
+    recorded: list[str] = []
+    if fo.runs != jo.runs:
+        recorded.append(f"runs per trial {jo.runs} -> {fo.runs}")
+    if not refused and any(
+        a.description != b.description for a, b in zip(file_space.parameters, space.parameters)
+    ):
+        recorded.append("parameter descriptions")
+    return refused, recorded
 
 
 def _load_prior(paths: Sequence[str], space: Space) -> dict[str, Any] | None:
     """Finished trials of earlier journals as prior data for a new one, in the minimizer's sign
     (a lab trial's ``info.measured`` re-signed for this space's direction, else its ``y``);
-    failed trials and points outside the new bounds are left out."""
+    failed and retracted trials and points outside the new bounds are left out."""
     if not paths:
         return None
     X: list[list[float]] = []
@@ -359,6 +652,7 @@ def _load_prior(paths: Sequence[str], space: Space) -> dict[str, Any] | None:
             contents = read_journal(path)
         except FileNotFoundError:
             raise ValueError(f"prior: journal {path!r} not found") from None
+        _report(contents.warnings)
         old = Space.from_journal(contents)
         if sorted(old.names) != sorted(space.names):
             raise ValueError(
@@ -382,84 +676,223 @@ def _load_prior(paths: Sequence[str], space: Space) -> dict[str, Any] | None:
             used += 1
         notes.append(
             f"{path}: {used} trials used, {failed} failed and {outside} outside the bounds left out"
+            + (f", {len(contents.retracted)} retracted" if contents.retracted else "")
         )
     return {"journals": list(paths), "X": X, "y": y, "notes": notes}
 
 
-def _open(journal: str, space_path: str | None, create: bool, prior: Sequence[str] = ()) -> _Run:
-    """Open (or, with ``create``, start) the run of ``journal``; call with the lab lock held."""
-    exists = os.path.exists(journal) and os.path.getsize(journal) > 0
-    file_space = load_space(space_path) if space_path else None
-    if not exists:
-        if not create or file_space is None:
-            raise ValueError(
-                f"journal: {journal!r} does not exist; start it with "
-                f"`gaitbo suggest --space SPACE.toml --journal {journal}`"
-            )
-        prior_rec = _load_prior(prior, file_space)
-        extra: dict[str, Any] = {}
-        if prior_rec is not None and prior_rec["y"]:
-            extra["prior_data"] = (np.asarray(prior_rec["X"]), np.asarray(prior_rec["y"]))
-        # The lab set-up goes into the header itself, so that a journal never exists without
-        # it (a kill between two records would otherwise leave one without units/direction).
-        probe = _build(file_space, None, **extra)
-        header = probe._header()
+def _start(journal: str, file_space: Space, prior: Sequence[str]) -> None:
+    """Create ``journal`` with its header and lab set-up at once (the file appears complete:
+    it is written under a temporary name and linked into place)."""
+    prior_rec = _load_prior(prior, file_space)
+    extra: dict[str, Any] = {}
+    if prior_rec is not None and prior_rec["y"]:
+        extra["prior_data"] = (np.asarray(prior_rec["X"]), np.asarray(prior_rec["y"]))
+    folder, name = os.path.split(os.path.abspath(journal))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".new")
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o644 & ~umask)  # as an ordinary new file (mkstemp makes it private)
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            _build(file_space, tmp, exclusive=False, **extra).close()  # writes the header
         rec = file_space.to_record()
         if prior_rec is not None:
             rec["prior"] = prior_rec
             for note in prior_rec["notes"]:
                 print(f"gaitbo: prior data: {note}", file=sys.stderr)
-        header["lab"] = rec
-        Journal.create(journal, header)
-        contents = read_journal(journal)
-        with contextlib.redirect_stdout(sys.stderr):
-            opt = BayesOpt.resume(journal, **extra)
-        return _Run(opt, contents, Space.from_journal(contents))
-    if prior:
+        Journal(tmp).lab(rec)
+        if os.path.exists(journal):  # an empty file (checked by the caller): replace it
+            os.replace(tmp, journal)
+        else:
+            try:
+                os.link(tmp, journal)  # fails if another process created it meanwhile
+            except FileExistsError:
+                raise InUseError(
+                    f"journal {journal} was created by another process meanwhile; run the "
+                    "command again to use it"
+                ) from None
+            except OSError:  # no hard links on this file system; we hold the lab lock
+                os.replace(tmp, journal)
+    finally:
+        for leftover in (tmp, tmp + ".owner"):  # the optimizer's hold file of the new name
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(leftover)
+
+
+def _open(
+    journal: str,
+    space_path: str | None = None,
+    *,
+    create: bool = False,
+    prior: Sequence[str] = (),
+    allow_changes: bool = False,
+    read_only: bool = False,
+) -> _Run:
+    """Open (or, with ``create``, start) the run of ``journal``; call with the lab lock held."""
+    if os.path.isdir(journal):
+        raise JournalError(journal, None, "is a directory, not a journal file")
+    exists = os.path.exists(journal)
+    empty = exists and os.path.getsize(journal) == 0
+    file_space = load_space(space_path) if space_path else None
+    start = f"`gaitbo suggest --space SPACE.toml --journal {journal}`"
+    if not exists or empty:
+        if not create or file_space is None:
+            if empty:
+                raise JournalError(
+                    journal,
+                    None,
+                    f"is empty (0 bytes): no trial was ever recorded in it; start it with {start}",
+                )
+            raise JournalError(journal, None, f"does not exist; start it with {start}")
+        _start(journal, file_space, prior)
+    elif prior:
         raise ValueError(
             f"prior: journal {journal!r} already exists; prior data can only seed a new journal"
         )
     contents = read_journal(journal)
+    _report(contents.warnings)
     space = Space.from_journal(contents)
-    if file_space is not None:
-        if not _same_space(file_space, space):
+    settings: dict[str, Any] = {}
+    if file_space is not None and exists and not empty:
+        refused, recorded = _space_differences(file_space, space)
+        if contents.lab is None:  # a journal made from Python gets its lab set-up
+            refused = [r for r in refused if r.startswith("parameters")]
+            recorded = ["the lab set-up"]
+        if refused:
             raise ValueError(
-                f"space: {file_space.source} (parameters {file_space.names}, bounds "
-                f"{file_space.bounds}, {file_space.objective.direction}) differs from the one "
-                f"{journal} was recorded with ({space.names}, {space.bounds}, "
-                f"{space.objective.direction}); start a new journal (see docs/robot.md)"
+                f"space: {file_space.source} differs from the set-up {journal} was recorded "
+                f"with: {'; '.join(refused)}. gaitbo never relabels recorded values: put the "
+                "space file back, or start a new journal (--prior reuses this one's data, "
+                "converted to a new direction)"
             )
-        new_rec = file_space.to_record()
-        keys = ("parameters", "objective")
-        if contents.lab is None or any(new_rec[k] != contents.lab.get(k) for k in keys):
-            # Units, descriptions or runs changed (or a Python-made journal gets its lab set-up).
+        if recorded:
+            new_rec = file_space.to_record()
             if contents.lab is not None and "prior" in contents.lab:
                 new_rec["prior"] = contents.lab["prior"]
             Journal(journal).lab(new_rec)
+            print(f"gaitbo: {file_space.source}: recorded {', '.join(recorded)}", file=sys.stderr)
             contents = read_journal(journal)
             space = Space.from_journal(contents)
+        settings = dict(file_space.optimizer)
     overrides: dict[str, Any] = {}
     prior_rec = (contents.lab or {}).get("prior")
     if prior_rec and prior_rec.get("y"):
         overrides["prior_data"] = (np.asarray(prior_rec["X"]), np.asarray(prior_rec["y"]))
-    # BayesOpt prints read warnings (e.g. a torn last line) to stdout; keep stdout for results.
-    with contextlib.redirect_stdout(sys.stderr):
-        opt = BayesOpt.resume(journal, **overrides)
+    opt = _resume(journal, contents, overrides, settings, allow_changes, read_only)
+    if settings:
+        contents = read_journal(journal)  # a config record may have been added
     return _Run(opt, contents, space)
 
 
 def _new_trials(run: _Run, journal: str, n: int) -> list[Trial]:
-    """Hand out ``n`` new points (pending ones are taken into account, not repeated)."""
-    before = {t.id for t in run.contents.trials}
-    p = len(run.contents.pending)
-    run.opt.ask(p + n)  # the first p are the pending trials offered again; the rest are new
+    """Hand out ``n`` new trials (chosen knowing the pending ones, which are not repeated)."""
+    known = {t.id for t in run.contents.trials}
+    new: list[int] = []
+    for _ in range(len(run.contents.pending) + n):  # ask() offers pending trials again first
+        x = run.opt.ask()
+        tid = int(x.id)
+        if tid not in known:
+            known.add(tid)
+            new.append(tid)
+            if len(new) == n:
+                break
+    _WROTE[0] = True
     run.contents = read_journal(journal)
-    return [t for t in run.contents.trials if t.id not in before]
+    return [t for t in run.contents.trials if t.id in new]
+
+
+# ---------------------------------------------------------------------------- claims
+def _owner() -> str:
+    """This process as a claim owner: ``host:pid``."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _pid_running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    try:  # a killed process not yet reaped by its parent is a zombie: gone
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            return fh.read().rsplit(b")", 1)[1].split()[0] != b"Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _claim_gone(owner: str) -> bool:
+    """Is ``owner``'s process certainly gone? (Only a process on this host can be checked.)"""
+    host, _, pid = owner.rpartition(":")
+    if host != socket.gethostname() or not pid.isdigit():
+        return False
+    return int(pid) != os.getpid() and not _pid_running(int(pid))
+
+
+def _sort_pending(run: _Run, journal: str, me: str) -> tuple[list[Trial], list[Trial]]:
+    """(free, held) pending trials. Claims of processes that are gone are released here (with
+    a message); trials claimed by ``me`` count as free."""
+    free: list[Trial] = []
+    held: list[Trial] = []
+    released = False
+    for t in run.contents.pending:
+        owner = t.claimed_by
+        if owner is None or owner == me:
+            free.append(t)
+        elif _claim_gone(owner):
+            Journal(journal).release(t.id, owner, by=me, reason="its process is no longer running")
+            print(
+                f"gaitbo: trial {t.id} was claimed by session {owner}, which is no longer "
+                "running; released",
+                file=sys.stderr,
+            )
+            released = True
+            free.append(t)
+        else:
+            held.append(t)
+    if released:
+        run.contents = read_journal(journal)
+        ids = {t.id for t in free}
+        free = [t for t in run.contents.pending if t.id in ids]
+    return free, held
+
+
+def _held_message(t: Trial) -> str:
+    since = f" since {t.claimed_at}" if t.claimed_at else ""
+    return f"trial {t.id} is being measured by session {t.claimed_by}{since}"
 
 
 # ---------------------------------------------------------------------------- formatting
 def _fmt(v: float) -> str:
     return f"{v:.6g}"
+
+
+def _exact(v: float) -> str:
+    """The shortest text that reads back as exactly ``v`` (what the journal holds)."""
+    return repr(float(v))
+
+
+def _show(v: float) -> str:
+    """``v`` for a message: 6 significant digits if that is exact, else the exact value if it
+    has at most 12 digits (a typed 0.1234567), else 6 digits (a mean's rounding noise)."""
+    short = _fmt(v)
+    if float(short) == v:
+        return short
+    exact = _exact(v)
+    digits = len(re.sub(r"[^0-9]", "", exact.split("e")[0]).lstrip("0"))
+    return exact if digits <= 12 else short
+
+
+def _column(values: Sequence[float | None]) -> list[str]:
+    """Values of one table column with 6 significant digits, or as many more as it takes for
+    distinct values to print differently (up to the exact value)."""
+    present = [v for v in values if v is not None]
+    for digits in range(6, 18):
+        if len({f"{v:.{digits}g}" for v in present}) == len(set(present)):
+            return ["" if v is None else f"{v:.{digits}g}" for v in values]
+    return ["" if v is None else _exact(v) for v in values]
 
 
 def _params(space: Space, x: Sequence[float]) -> dict[str, float]:
@@ -492,21 +925,25 @@ def _trial_json(space: Space, t: Trial) -> dict[str, Any]:
         "y": t.y,
         "reason": t.reason,
         "runs": (t.info or {}).get("runs"),
+        "info": t.info,
         "measurements": t.measurements,
+        "corrections": t.corrections,
+        "claimed_by": t.claimed_by,
         "asked": t.asked,
         "told": t.told,
     }
 
 
 def _recommendation(run: _Run) -> dict[str, Any] | None:
-    if run.opt._core.n_obs() == 0:
+    rec = _recommend(run.opt)
+    if rec is None:
         return None
-    x, mean, std = run.opt.recommend()
-    tid = None
-    for t in run.contents.finished:
-        if np.array_equal(np.asarray(t.x, dtype=float), x):
-            tid = t.id
-            break
+    x, mean, std = rec
+    # The core recommends an evaluated point: it is one of the finished trials' x, exactly.
+    tid = next(
+        (t.id for t in run.contents.finished if np.array_equal(np.asarray(t.x, dtype=float), x)),
+        None,
+    )
     return {
         "trial": tid,
         "parameters": _params(run.space, x),
@@ -535,17 +972,41 @@ def _print_json(obj: Any) -> None:
     print(json.dumps(obj, indent=2, allow_nan=False))
 
 
+# Per command (one per process; reset by the wrapper): the program name for messages, the
+# warnings already printed, and whether anything was written to the journal yet.
+_PROG = ["gaitbo"]
+_WARNED: set[str] = set()
+_WROTE = [False]
+
+
+def _report(items: Sequence[str]) -> None:
+    """Print journal read warnings, one line each on stderr, each once per command."""
+    for w in items:
+        if w not in _WARNED:
+            _WARNED.add(w)
+            print(f"{_PROG[0]}: warning: {w}", file=sys.stderr)
+
+
 # ---------------------------------------------------------------------------- suggest
 def cmd_suggest(args: argparse.Namespace) -> int:
     """Print the trial to run next: the pending one if there is one, else a new one."""
     if args.batch is not None and args.batch < 1:
         raise ValueError(f"--batch: need an integer >= 1, got {args.batch}")
-    with _locked(args.journal):
-        run = _open(args.journal, args.space, create=True, prior=args.prior or ())
+    me = _owner()
+    with _locked(args.journal, create=True):
+        run = _open(
+            args.journal,
+            args.space,
+            create=True,
+            prior=args.prior or (),
+            allow_changes=args.allow_changes,
+        )
         n_new = args.batch if args.batch is not None else (1 if args.new else 0)
-        pending = run.contents.pending
-        if n_new == 0 and pending:
-            shown, new = pending, False
+        free, held = _sort_pending(run, args.journal, me)
+        for t in held:
+            print(f"gaitbo: {_held_message(t)}; not shown", file=sys.stderr)
+        if n_new == 0 and free:
+            shown, new = free, False
         else:
             shown, new = _new_trials(run, args.journal, max(n_new, 1)), True
     obj = run.space.objective
@@ -570,52 +1031,47 @@ def cmd_suggest(args: argparse.Namespace) -> int:
         for line in _param_lines(run.space, t.x):
             print(line)
     runs = f"{obj.runs} runs, " if obj.runs > 1 else ""
+    ids = f" --id {shown[0].id}" if len(shown) > 1 or held else ""
     print(
         f"# measure {obj.label()} ({runs}{obj.direction}), then: gaitbo observe --journal "
-        f"{args.journal} {'--runs V1 V2 ...' if obj.runs > 1 else '--value V'}"
+        f"{args.journal}{ids} {'--runs V1 V2 ...' if obj.runs > 1 else '--value V'}"
     )
     return 0
 
 
 # ---------------------------------------------------------------------------- observe
-def _finite(name: str, v: float) -> float:
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: need a finite number, got {v!r} (a failed trial is --failed)")
-    return float(v)
-
-
-def _parse_info(items: Sequence[str] | None) -> dict[str, Any]:
+def _parse_info(items: Sequence[str] | None, flag: str = "--info") -> dict[str, Any]:
+    """``KEY=VALUE`` items: numbers (read strictly) or text; reserved keys are refused."""
     info: dict[str, Any] = {}
     for item in items or ():
         key, sep, raw = item.partition("=")
+        key = key.strip()
         if not sep or not key:
-            raise ValueError(f"--info: need KEY=VALUE, got {item!r}")
+            raise ValueError(f"{flag}: need KEY=VALUE, got {item!r}")
+        if key in RESERVED_INFO_KEYS:
+            raise ValueError(
+                f"{flag}: key {key!r} is reserved ({RESERVED_INFO_KEYS[key]}, which gaitbo "
+                f"records itself); use another name, e.g. {key}_2"
+            )
+        if key in info:
+            raise ValueError(f"{flag}: key {key!r} given twice")
         try:
-            info[key] = float(raw)
-        except ValueError:
-            info[key] = raw
+            info[key] = parse_number(raw, f"{flag} {key}")
+        except ValueError as exc:
+            try:
+                float(raw)
+            except ValueError:
+                info[key] = raw  # text, e.g. note=left-motor-hot
+            else:  # float() would accept it ("1_0", "nan"): say why it is refused
+                raise exc from None
     return info
 
 
-def _tell(
-    run: _Run,
-    t: Trial,
-    value: float | None,
-    runs: list[float] | None,
-    failed: bool,
-    reason: str | None,
-    extra: dict[str, Any] | None = None,
-) -> None:
-    """Record trial ``t``'s result: ``value`` in the user's direction, or a failure."""
-    obj = run.space.objective
-    info: dict[str, Any] = {"objective": obj.name, "unit": obj.unit, "direction": obj.direction}
-    if runs is not None:
-        info["runs"] = runs
-    if value is not None:
-        info["measured"] = value
-    info.update(extra or {})
-    y = None if failed or value is None else obj.sign * value
-    run.opt.tell(t.x, y, failed=failed, reason=reason if failed else None, info=info)
+def _runs_of(t: Trial) -> tuple[list[float], list[dict[str, Any]]]:
+    """(ok run values, failed runs) of a pending trial's recorded measurements."""
+    ok = [m["value"] for m in t.measurements if m["status"] == "ok"]
+    bad = [m for m in t.measurements if m["status"] != "ok"]
+    return ok, bad
 
 
 def cmd_observe(args: argparse.Namespace) -> int:
@@ -630,74 +1086,200 @@ def cmd_observe(args: argparse.Namespace) -> int:
         raise ValueError("give --value V, --runs V1 V2 ..., or --failed")
     if args.reason is not None and not args.failed:
         raise ValueError("--reason goes with --failed")
-    runs = None if args.runs is None else [_finite("--runs", v) for v in args.runs]
-    value = None
-    if args.value is not None:
-        value = _finite("--value", args.value)
-    elif runs is not None and not args.failed:
-        value = float(np.mean(runs))
+    if args.force and args.id is None:
+        raise ValueError("--force goes with --id (the trial to record although it is claimed)")
     extra = _parse_info(args.info)
+    me = _owner()
     with _locked(args.journal):
-        run = _open(args.journal, None, create=False)
-        pending = run.contents.pending
+        run = _open(args.journal)
+        free, held = _sort_pending(run, args.journal, me)
         if args.id is not None:
-            matches = [t for t in run.contents.trials if t.id == args.id]
-            if not matches:
+            t = run.trial(args.id)
+            if t is None:
                 raise ValueError(f"--id: no trial {args.id} in {args.journal}")
-            t = matches[0]
-            if t.finished:
+            if t.status != "pending":
                 raise ValueError(
-                    f"--id: trial {args.id} already has a result ({t.status}); "
-                    "nothing recorded (see `gaitbo status`)"
+                    f"--id: trial {args.id} already has a result ({t.status}); to correct it "
+                    f"use `gaitbo amend --id {args.id}` or `gaitbo retract --id {args.id}`"
                 )
-        elif not pending:
-            raise ValueError(
-                f"no pending trial in {args.journal}; run `gaitbo suggest --journal "
-                f"{args.journal}` first (nothing recorded)"
+            if any(h.id == t.id for h in held) and not args.force:
+                raise InUseError(
+                    f"{_held_message(t)}; its runs are typed there. Record them in that "
+                    "session, or add --force to record these values (the session is then told "
+                    "its values for this trial are not recorded)"
+                )
+        elif free:
+            t = free[0]
+        elif held:
+            raise InUseError(
+                "; ".join(_held_message(h) for h in held)
+                + "; no other trial is pending. Give --id and --force to record one anyway"
             )
         else:
-            t = pending[0]
+            raise ValueError(
+                f"no pending trial in {args.journal}; run `gaitbo suggest --journal "
+                f"{args.journal}` first"
+            )
         obj = run.space.objective
+        before, bad = _runs_of(t)
+        if args.value is not None and t.measurements:
+            raise ValueError(
+                f"trial {t.id} already has {len(t.measurements)} run(s) from a session "
+                f"({', '.join(_show(v) for v in before) or 'failed'}); give the other runs "
+                "with --runs (they are merged with those)"
+            )
+        runs = None
+        if args.runs is not None or t.measurements:
+            runs = before + list(args.runs or [])
+        failed = bool(args.failed or bad)
+        value = args.value
+        if not failed and runs is not None:
+            value = float(np.mean(runs))
+        reason = None
+        if failed:
+            reason = args.reason or (
+                f"run {bad[0]['run']}: {bad[0]['reason'] or 'failed'}" if bad else "failed"
+            )
         if runs is not None and len(runs) != obj.runs:
             print(
-                f"gaitbo observe: note: {len(runs)} runs given, the space asks for {obj.runs}",
+                f"gaitbo observe: note: {len(runs)} runs in all, the space asks for {obj.runs}",
                 file=sys.stderr,
             )
-        reason = (args.reason or "failed") if args.failed else None
-        _tell(run, t, value, runs, args.failed, reason, extra)
+        _tell(run, t, None if failed else value, runs, failed, reason, extra)
         run.contents = read_journal(args.journal)
         rec = _recommendation(run)
-    done = [x for x in run.contents.trials if x.id == t.id][0]
+    done = run.trial(t.id)
+    assert done is not None
     if args.json:
         _print_json({"trial": _trial_json(run.space, done), "recommendation": rec})
         return 0
     unit = f" {obj.unit}" if obj.unit else ""
-    if args.failed:
+    if failed:
         print(f"trial {t.id}: recorded as failed ({done.reason})")
+        if bad and not args.failed:
+            print(
+                f"  (a session recorded run {bad[0]['run']} as failed; the runs given are kept "
+                "with the trial)"
+            )
     else:
         assert value is not None
-        print(f"trial {t.id}: recorded {obj.name} = {_fmt(value)}{unit}")
+        how = ""
+        if runs is not None and len(runs) > 1:
+            how = f" (mean of {', '.join(_show(v) for v in runs)}"
+            how += f"; the first {len(before)} recorded earlier)" if before else ")"
+        print(f"trial {t.id}: recorded {obj.name} = {_show(value)}{unit}{how}")
     print(_rec_lines(run, rec)[0] + "; `gaitbo status` shows its parameters")
+    return 0
+
+
+# ---------------------------------------------------------------------------- corrections
+def _trial_with_result(run: _Run, journal: str, tid: int, verb: str) -> Trial:
+    t = run.trial(tid)
+    if t is None:
+        raise ValueError(f"--id: no trial {tid} in {journal}")
+    if t.status == "pending":
+        raise ValueError(
+            f"--id: trial {tid} has no result yet, so there is nothing to {verb}; record it "
+            f"with `gaitbo observe --id {tid}` (--failed if it will not be run)"
+        )
+    return t
+
+
+def _describe(space: Space, t: Trial) -> str:
+    obj = space.objective
+    if t.status == "retracted":
+        return "retracted"
+    if t.status == "failed":
+        return f"failed ({t.reason})" if t.reason else "failed"
+    v = _measured(space, t)
+    return f"{obj.name} = {_show(v) if v is not None else '?'}{' ' + obj.unit if obj.unit else ''}"
+
+
+def cmd_retract(args: argparse.Namespace) -> int:
+    """Withdraw a trial's result: a ``retract`` record; status and the model stop using it."""
+    with _locked(args.journal):
+        run = _open(args.journal)
+        t = _trial_with_result(run, args.journal, args.id, "retract")
+        if t.status == "retracted":
+            raise ValueError(f"--id: trial {args.id} is already retracted")
+        was = _describe(run.space, t)
+        run.opt.retract(t.id, reason=args.reason)
+        _WROTE[0] = True
+        run = _open(args.journal, read_only=True)
+        rec = _recommendation(run)
+    done = run.trial(t.id)
+    assert done is not None
+    if args.json:
+        _print_json({"trial": _trial_json(run.space, done), "recommendation": rec})
+        return 0
+    why = f" ({args.reason})" if args.reason else ""
+    print(f"trial {t.id}: retracted{why}; its result ({was}) no longer counts")
+    for line in _rec_lines(run, rec):
+        print(line)
+    return 0
+
+
+def cmd_amend(args: argparse.Namespace) -> int:
+    """Replace a trial's result: an ``amend`` record; status and the model use the new one."""
+    given = [args.value is not None, args.runs is not None and not args.failed, args.failed]
+    if sum(given) != 1:
+        raise ValueError("give one of --value V, --runs V1 V2 ..., --failed")
+    if args.reason is not None and not args.failed:
+        raise ValueError("--reason goes with --failed")
+    extra = _parse_info(args.info)
+    with _locked(args.journal):
+        run = _open(args.journal)
+        t = _trial_with_result(run, args.journal, args.id, "amend")
+        obj = run.space.objective
+        was = _describe(run.space, t)
+        runs = None if args.runs is None else list(args.runs)
+        value = args.value if args.value is not None else None
+        if not args.failed and runs is not None:
+            value = float(np.mean(runs))
+        kept = {k: v for k, v in (t.info or {}).items() if k not in RESERVED_INFO_KEYS}
+        info = _result_info(obj, None if args.failed else value, runs, {**kept, **extra})
+        y = None if args.failed else obj.sign * float(value)  # type: ignore[arg-type]
+        reason = (args.reason or "failed") if args.failed else None
+        run.opt.amend(t.id, y, failed=args.failed, reason=reason, info=info)
+        _WROTE[0] = True
+        run = _open(args.journal, read_only=True)
+        rec = _recommendation(run)
+    done = run.trial(t.id)
+    assert done is not None
+    if args.json:
+        _print_json({"trial": _trial_json(run.space, done), "recommendation": rec})
+        return 0
+    print(f"trial {t.id}: amended: {was} -> {_describe(run.space, done)}")
+    for line in _rec_lines(run, rec):
+        print(line)
     return 0
 
 
 # ---------------------------------------------------------------------------- status
 def _status_word(space: Space, t: Trial) -> str:
+    amended = " (amended)" if any(c["type"] == "amend" for c in t.corrections) else ""
+    if t.status == "retracted":
+        why = next(
+            (c.get("reason") for c in reversed(t.corrections) if c["type"] == "retract"), None
+        )
+        return f"retracted ({why})" if why else "retracted"
     if t.status == "failed":
-        return f"failed ({t.reason})" if t.reason else "failed"
+        return (f"failed ({t.reason})" if t.reason else "failed") + amended
     if t.status == "pending":
         ok = len(t.measurements)
-        return f"pending ({ok}/{space.objective.runs} runs)" if ok else "pending"
-    return "ok"
+        word = f"pending ({ok}/{space.objective.runs} runs)" if ok else "pending"
+        return word + (f", claimed by {t.claimed_by}" if t.claimed_by else "")
+    return "ok" + amended
 
 
 def cmd_status(args: argparse.Namespace) -> int:
     """Print the table of trials and the current recommendation."""
     with _locked(args.journal):
-        run = _open(args.journal, None, create=False)
+        run = _open(args.journal, read_only=True)
         rec = _recommendation(run)
     space, obj = run.space, run.space.objective
-    trials = run.contents.trials
+    contents = run.contents
+    trials = contents.trials
     if args.json:
         _print_json(
             {
@@ -713,11 +1295,13 @@ def cmd_status(args: argparse.Namespace) -> int:
                     "runs": obj.runs,
                 },
                 "trials": [_trial_json(space, t) for t in trials],
-                "n_finished": len(run.contents.finished),
-                "n_pending": len(run.contents.pending),
-                "n_prior": len(((run.contents.lab or {}).get("prior") or {}).get("y", [])),
+                "n_finished": len(contents.finished),
+                "n_pending": len(contents.pending),
+                "n_retracted": len(contents.retracted),
+                "n_prior": len(((contents.lab or {}).get("prior") or {}).get("y", [])),
+                "config_changes": contents.config_changes,
                 "recommendation": rec,
-                "warnings": run.contents.warnings,
+                "warnings": contents.warnings,
             }
         )
         return 0
@@ -725,18 +1309,17 @@ def cmd_status(args: argparse.Namespace) -> int:
         f"{p.name} [{p.unit}]" if p.unit else p.name for p in space.parameters
     ]
     header += [obj.label(), "status"]
-    rows = []
-    for t in trials:
-        v = _measured(space, t)
-        rows.append(
-            [str(t.id), t.source]
-            + [_fmt(x) for x in t.x]
-            + ["" if v is None else _fmt(v), _status_word(space, t)]
-        )
+    columns = [_column([t.x[i] for t in trials]) for i in range(len(space.parameters))]
+    values = _column([_measured(space, t) for t in trials])
+    rows = [
+        [str(t.id), t.source] + [col[k] for col in columns] + [values[k], _status_word(space, t)]
+        for k, t in enumerate(trials)
+    ]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    retracted = f", {len(contents.retracted)} retracted" if contents.retracted else ""
     print(
-        f"journal {args.journal}: {len(run.contents.finished)} finished, "
-        f"{len(run.contents.pending)} pending; {obj.label()}, {obj.direction}, "
+        f"journal {args.journal}: {len(contents.finished)} finished, "
+        f"{len(contents.pending)} pending{retracted}; {obj.label()}, {obj.direction}, "
         f"{obj.runs} run{'s' if obj.runs != 1 else ''} per trial"
     )
     for r in [header, *rows]:
@@ -748,8 +1331,6 @@ def cmd_status(args: argparse.Namespace) -> int:
         )
     for line in _rec_lines(run, rec):
         print(line)
-    for w in run.contents.warnings:
-        print(f"warning: {w}", file=sys.stderr)
     return 0
 
 
@@ -763,72 +1344,87 @@ def _ask(prompt: str) -> str:
     return input(prompt).strip()
 
 
+def _not_recorded(answer: str, t_id: int, k: int, why: str) -> None:
+    print(f"  not recorded: {answer!r} for trial {t_id} run {k}: {why}")
+
+
+def _gone_why(t: Trial) -> str:
+    if t.status == "retracted":
+        return "the trial was retracted by another command meanwhile"
+    return f"the trial was recorded by another command meanwhile ({t.status})"
+
+
 def _session_trial(journal: str, t_id: int, space: Space) -> str:
-    """Run the prompts of one trial; returns ``"done"``, or raises _Quit / EOFError."""
+    """Run the prompts of one trial; ``"done"`` or ``"elsewhere"``; raises _Quit / EOFError."""
     obj = space.objective
     unit = f" [{obj.unit}]" if obj.unit else ""
     while True:
         with _locked(journal):
             contents = read_journal(journal)
+        _report(contents.warnings)
         t = next(x for x in contents.trials if x.id == t_id)
-        if t.finished:
+        if t.status != "pending":
+            print(f"trial {t_id}: {_gone_why(t)}")
             return "elsewhere"
-        ok = [m["value"] for m in t.measurements if m["status"] == "ok"]
-        bad = [m for m in t.measurements if m["status"] != "ok"]
+        ok, bad = _runs_of(t)
         if bad or len(t.measurements) >= obj.runs:
             break  # all runs are in (or one failed): record the trial below
         k = len(t.measurements) + 1
         answer = _ask(f"run {k}/{obj.runs} {obj.name}{unit} (f = failed, s = skip, q = quit): ")
-        word = answer.split(maxsplit=1)[0].lower() if answer else ""
         if not answer:
             continue
+        word = answer.split(maxsplit=1)[0].lower()
         if word in ("q", "quit", "exit"):
             raise _Quit
         if word in ("s", "skip"):
             with _locked(journal):
-                run = _open(journal, None, create=False)
-                t = next(x for x in run.contents.trials if x.id == t_id)
-                if t.finished:
+                run = _open(journal)
+                t = run.trial(t_id)  # type: ignore[assignment]
+                if t.status != "pending":
+                    _not_recorded(answer, t_id, k, _gone_why(t))
                     return "elsewhere"
+                ok, _ = _runs_of(t)
                 _tell(run, t, None, ok, True, "skipped by the operator")
             print(f"trial {t_id}: skipped (recorded as failed)")
             return "done"
-        if word in FAILED_WORDS:
-            rest = answer.split(maxsplit=1)[1] if " " in answer else ""
-            reason = rest or ("fell" if word == "fell" else "failed")
+        failed = word in FAILED_WORDS
+        value = None
+        if not failed:
+            try:
+                value = parse_number(answer, "value")
+            except ValueError as exc:
+                print(
+                    f"  {str(exc).removeprefix('value: ')}; enter the measured {obj.name}, "
+                    "or f = failed run, s = skip trial, q = quit"
+                )
+                continue
+        try:
             with _locked(journal):
                 contents = read_journal(journal)
                 t = next(x for x in contents.trials if x.id == t_id)
-                if t.finished:
+                if t.status != "pending":
+                    _not_recorded(answer, t_id, k, _gone_why(t))
                     return "elsewhere"
-                Journal(journal).measurement(t_id, k, None, status="failed", reason=reason)
-            continue
-        try:
-            value = float(answer)
-            if not math.isfinite(value):
-                raise ValueError
-        except ValueError:
-            print(
-                f"  not a number: {answer!r}; enter the measured {obj.name}, "
-                "or f = failed run, s = skip trial, q = quit"
-            )
-            continue
-        with _locked(journal):
-            contents = read_journal(journal)
-            t = next(x for x in contents.trials if x.id == t_id)
-            if t.finished:
-                return "elsewhere"
-            if len(t.measurements) + 1 != k:
-                continue  # another terminal recorded this run meanwhile: ask again
-            Journal(journal).measurement(t_id, k, value)
+                run_no = max((m["run"] for m in t.measurements), default=0) + 1
+                if failed:
+                    rest = answer.split(maxsplit=1)[1] if " " in answer else ""
+                    reason = rest or ("fell" if word == "fell" else "failed")
+                    Journal(journal).measurement(t_id, run_no, None, "failed", reason)
+                else:
+                    Journal(journal).measurement(t_id, run_no, value)
+        except (OSError, ValueError) as exc:
+            _not_recorded(answer, t_id, k, str(exc))
+            raise
+        if run_no != k:
+            print(f"  recorded as run {run_no} (another command recorded run {k} meanwhile)")
     # All runs in (or a failed one): record the trial's result.
     with _locked(journal):
-        run = _open(journal, None, create=False)
-        t = next(x for x in run.contents.trials if x.id == t_id)
-        if t.finished:
+        run = _open(journal)
+        t = run.trial(t_id)  # type: ignore[assignment]
+        if t.status != "pending":
+            print(f"trial {t_id}: {_gone_why(t)}; its runs typed here are in the journal")
             return "elsewhere"
-        ok = [m["value"] for m in t.measurements if m["status"] == "ok"]
-        bad = [m for m in t.measurements if m["status"] != "ok"]
+        ok, bad = _runs_of(t)
         if bad:
             reason = f"run {bad[0]['run']}: {bad[0]['reason'] or 'failed'}"
             _tell(run, t, None, ok, True, reason)
@@ -836,20 +1432,36 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
         else:
             mean = float(np.mean(ok))
             _tell(run, t, mean, ok, False, None)
-            runs = ", ".join(_fmt(v) for v in ok)
+            runs = ", ".join(_show(v) for v in ok)
             print(
-                f"trial {t_id}: {obj.name} = {_fmt(mean)}{' ' + obj.unit if obj.unit else ''}"
+                f"trial {t_id}: {obj.name} = {_show(mean)}{' ' + obj.unit if obj.unit else ''}"
                 f" (mean of {runs})"
             )
     return "done"
+
+
+def _take_trial(run: _Run, journal: str, me: str) -> Trial:
+    """The trial this session measures next, claimed: a free pending one, else a new one."""
+    free, _held = _sort_pending(run, journal, me)
+    t = free[0] if free else _new_trials(run, journal, 1)[0]
+    if t.claimed_by != me:
+        Journal(journal).claim(t.id, me)
+    return t
 
 
 def cmd_session(args: argparse.Namespace) -> int:
     """Interactive loop: suggest, ask the operator for every run, record, repeat."""
     if args.trials is not None and args.trials < 1:
         raise ValueError(f"--trials: need an integer >= 1, got {args.trials}")
-    with _locked(args.journal):
-        run = _open(args.journal, args.space, create=True, prior=args.prior or ())
+    me = _owner()
+    with _locked(args.journal, create=True):
+        run = _open(
+            args.journal,
+            args.space,
+            create=True,
+            prior=args.prior or (),
+            allow_changes=args.allow_changes,
+        )
     space, obj = run.space, run.space.objective
     print(
         f"gaitbo session: journal {args.journal}; {obj.label()}, {obj.direction}, {obj.runs} "
@@ -858,27 +1470,29 @@ def cmd_session(args: argparse.Namespace) -> int:
     )
     done = 0
     status = 0
+    current: int | None = None
     try:
         while args.trials is None or done < args.trials:
             with _locked(args.journal):
-                run = _open(args.journal, None, create=False)
-                pending = run.contents.pending
-                t = pending[0] if pending else _new_trials(run, args.journal, 1)[0]
+                run = _open(args.journal)
+                t = _take_trial(run, args.journal, me)
+            current = t.id
             print()
             resumed = ", resumed" if t.measurements else ""
             print(f"# trial {t.id} ({t.source}{resumed})")
             for line in _param_lines(space, t.x):
                 print(line)
             for m in t.measurements:
-                v = _fmt(m["value"]) if m["value"] is not None else f"failed ({m['reason']})"
+                v = _show(m["value"]) if m["value"] is not None else f"failed ({m['reason']})"
                 print(f"run {m['run']}/{obj.runs}: {v} (recorded earlier)")
             outcome = _session_trial(args.journal, t.id, space)
+            current = None
             if outcome == "elsewhere":
-                print(f"trial {t.id} was recorded by another command; moving on")
+                print(f"moving on from trial {t.id}")
                 continue
             done += 1
             with _locked(args.journal):
-                run = _open(args.journal, None, create=False)
+                run = _open(args.journal, read_only=True)
             for line in _rec_lines(run, _recommendation(run)):
                 print(line)
     except _Quit:
@@ -888,9 +1502,13 @@ def cmd_session(args: argparse.Namespace) -> int:
         print("gaitbo session: input closed")
     except KeyboardInterrupt:
         print()
-        status = 130
+        status = EXIT_INTERRUPTED
     with _locked(args.journal):
         contents = read_journal(args.journal)
+        if current is not None:
+            t = next(x for x in contents.trials if x.id == current)
+            if t.status == "pending" and t.claimed_by == me:
+                Journal(args.journal).release(current, me)
     partial = [t for t in contents.pending if t.measurements]
     print(
         f"gaitbo session: {done} trial{'s' if done != 1 else ''} recorded in this session, "
@@ -904,10 +1522,68 @@ def cmd_session(args: argparse.Namespace) -> int:
     return status
 
 
+# ---------------------------------------------------------------------------- command wrapper
+_NOTHING = {
+    "observe": "nothing recorded",
+    "amend": "nothing recorded",
+    "retract": "nothing recorded",
+}
+
+
+def _command(func: Callable[[argparse.Namespace], int], name: str) -> Callable[..., int]:
+    """``func`` with the lab's error handling: one clean line on stderr, a documented exit
+    status (see the module docstring), never a traceback."""
+
+    def run(args: argparse.Namespace) -> int:
+        prog = f"gaitbo {name}"
+        _PROG[0] = prog
+        _WARNED.clear()
+        _WROTE[0] = False
+
+        def fail(code: int, message: str) -> int:
+            if name in _NOTHING and not _WROTE[0]:
+                message += f" ({_NOTHING[name]})"
+            print(f"{prog}: error: {message}", file=sys.stderr)
+            return code
+
+        try:
+            code = int(func(args) or 0)
+            sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+            return code
+        except InUseError as exc:
+            return fail(EXIT_IN_USE, str(exc))
+        except JournalError as exc:
+            return fail(EXIT_JOURNAL, str(exc))
+        except ValueError as exc:
+            return fail(EXIT_USAGE, str(exc))
+        except KeyboardInterrupt:
+            print(f"{prog}: interrupted; everything recorded so far is kept", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except BrokenPipeError:  # e.g. `gaitbo status | head`: the reader left; nothing is lost
+            with contextlib.suppress(OSError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_PIPE
+        except OSError as exc:
+            what = exc.strerror or str(exc)
+            where = f" {exc.filename}" if exc.filename else ""
+            return fail(EXIT_JOURNAL, f"cannot use{where}: {what}")
+        except Exception as exc:  # a bug: say what, in one line
+            return fail(
+                EXIT_ERROR,
+                f"internal error ({type(exc).__name__}: {exc}); please report it with the "
+                "command that caused it",
+            )
+
+    run.__doc__ = func.__doc__
+    run.__name__ = func.__name__
+    return run
+
+
 # ---------------------------------------------------------------------------- parsers
 def add_parsers(subparsers: Any) -> None:
-    """Register ``suggest``, ``observe``, ``status`` and ``session`` on ``subparsers`` (the
-    object returned by ``ArgumentParser.add_subparsers``)."""
+    """Register ``suggest``, ``observe``, ``status``, ``session``, ``retract`` and ``amend``
+    on ``subparsers`` (the object returned by ``ArgumentParser.add_subparsers``). Each
+    command's ``func`` returns its exit status and prints its own errors (one line)."""
     jhelp = "journal file (JSON lines), created by the first suggest/session"
     p = subparsers.add_parser(
         "suggest", help="print the parameters to try next (recorded as pending)"
@@ -923,35 +1599,50 @@ def add_parsers(subparsers: Any) -> None:
         metavar="JOURNAL",
         help="seed a new journal with the finished trials of earlier journals",
     )
+    p.add_argument(
+        "--allow-changes",
+        action="store_true",
+        help="continue with [optimizer] settings of --space that differ from the journal's "
+        "(the change is recorded)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=cmd_suggest)
+    p.set_defaults(func=_command(cmd_suggest, "suggest"))
+
+    def result_flags(p: Any, what: str) -> None:
+        p.add_argument("--value", type=_number_arg, help=f"the {what} value (user's direction)")
+        p.add_argument(
+            "--runs",
+            type=_number_arg,
+            nargs="+",
+            metavar="V",
+            help="the values of the runs (their mean is the trial's value)",
+        )
+        p.add_argument("--failed", action="store_true", help="the trial failed (no value)")
+        p.add_argument("--reason", help="why it failed (with --failed), e.g. 'fell'")
+        p.add_argument(
+            "--info",
+            nargs="+",
+            metavar="KEY=VALUE",
+            help="other measured criteria kept in the journal, e.g. energy=12.5 (not the "
+            "reserved keys measured, runs, direction, objective, unit)",
+        )
+        p.add_argument("--json", action="store_true", help="machine-readable output")
 
     p = subparsers.add_parser("observe", help="record the measured result of a pending trial")
     p.add_argument("--journal", required=True, help=jhelp)
-    p.add_argument("--value", type=float, help="the measured value (the user's direction)")
-    p.add_argument(
-        "--runs",
-        type=float,
-        nargs="+",
-        metavar="V",
-        help="the values of the runs (their mean is the trial's value)",
-    )
-    p.add_argument("--failed", action="store_true", help="the trial failed (no value)")
-    p.add_argument("--reason", help="why it failed (with --failed), e.g. 'fell'")
+    result_flags(p, "measured")
     p.add_argument("--id", type=int, help="trial id (default: the oldest pending trial)")
     p.add_argument(
-        "--info",
-        nargs="+",
-        metavar="KEY=VALUE",
-        help="other measured criteria kept in the journal, e.g. energy=12.5",
+        "--force",
+        action="store_true",
+        help="with --id: record it although a running session has claimed the trial",
     )
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=cmd_observe)
+    p.set_defaults(func=_command(cmd_observe, "observe"))
 
     p = subparsers.add_parser("status", help="table of trials and the current recommendation")
     p.add_argument("--journal", required=True, help=jhelp)
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=cmd_status)
+    p.set_defaults(func=_command(cmd_status, "status"))
 
     p = subparsers.add_parser("session", help="interactive loop: the operator types each run")
     p.add_argument("--space", help="space file (TOML); needed to start a journal")
@@ -963,11 +1654,35 @@ def add_parsers(subparsers: Any) -> None:
         metavar="JOURNAL",
         help="seed a new journal with the finished trials of earlier journals",
     )
-    p.set_defaults(func=cmd_session)
+    p.add_argument(
+        "--allow-changes",
+        action="store_true",
+        help="continue with [optimizer] settings of --space that differ from the journal's "
+        "(the change is recorded)",
+    )
+    p.set_defaults(func=_command(cmd_session, "session"))
+
+    p = subparsers.add_parser(
+        "retract", help="withdraw a trial's result (append-only; status and model drop it)"
+    )
+    p.add_argument("--journal", required=True, help=jhelp)
+    p.add_argument("--id", type=int, required=True, help="the trial to retract")
+    p.add_argument("--reason", help="why, e.g. 'typo' (kept in the journal)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=_command(cmd_retract, "retract"))
+
+    p = subparsers.add_parser(
+        "amend", help="replace a trial's result (append-only; status and model use the new one)"
+    )
+    p.add_argument("--journal", required=True, help=jhelp)
+    p.add_argument("--id", type=int, required=True, help="the trial to correct")
+    result_flags(p, "correct")
+    p.set_defaults(func=_command(cmd_amend, "amend"))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one lab command (``suggest``, ``observe``, ``status``, ``session``); exit status.
+    """Run one lab command (``suggest``, ``observe``, ``status``, ``session``, ``retract``,
+    ``amend``); returns the exit status (see the module docstring).
 
     ``gaitbo.cli`` registers the same commands with :func:`add_parsers`; this entry point is
     for tests and for ``python -m gaitbo.lab``.
@@ -978,21 +1693,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help()
-        return 2
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileExistsError) as exc:
-        print(f"gaitbo {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(
-            f"gaitbo {args.command}: interrupted; everything recorded so far is kept",
-            file=sys.stderr,
-        )
-        return 130
-    except BrokenPipeError:  # e.g. `gaitbo status | head`: the reader left; nothing is lost
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
+        return EXIT_USAGE
+    return int(args.func(args))
 
 
 if __name__ == "__main__":  # pragma: no cover
