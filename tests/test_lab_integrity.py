@@ -516,18 +516,28 @@ def test_a_changed_unit_direction_or_objective_is_refused_never_relabelled(tmp_p
 def test_numbers_are_read_strictly_at_the_prompt_and_on_the_command_line(tmp_path, space):
     j = tmp_path / "j.jsonl"
     quiet("suggest", "--space", space, "--journal", j)
+    quiet("suggest", "--journal", j, "--new")  # trials 0 and 1 pending
+    utf16 = tmp_path / "utf16.toml"
+    utf16.write_bytes(SPACE.encode("utf-16"))
     results = batch(
         *[["observe", "--journal", j, "--value", v] for v in ("1_0", "0,5", "0x1", "١٠", "nan")],
+        # Trial ids too: int() reads "1_0" as 10 and "١" (Arabic-Indic one) as 1.
+        *[["observe", "--journal", j, "--id", i, "--value", "0.3"] for i in ("1_0", "١")],
+        ["suggest", "--space", utf16, "--journal", tmp_path / "other.jsonl"],
     )
     expected = [
-        "'1_0' contains '_'",
-        "'0,5' has a decimal comma; use a point (0.5)",
-        "not a number: '0x1'",
-        "not a number: '١٠'",
-        "need a finite number, got 'nan'",
+        "argument --value: '1_0' contains '_'",
+        "argument --value: '0,5' has a decimal comma; use a point (0.5)",
+        "argument --value: not a number: '0x1'",
+        "argument --value: not a number: '١٠'",
+        "argument --value: need a finite number, got 'nan'",
+        "argument --id: not an integer: '1_0' (contains '_')",
+        "argument --id: not an integer: '١'",
+        "space: " + str(utf16) + " is UTF-16LE text; save it as UTF-8",
     ]
     for message, r in zip(expected, results):
-        assert r["rc"] == lab.EXIT_USAGE and f"argument --value: {message}" in r["err"], r
+        assert r["rc"] == lab.EXIT_USAGE and message in r["err"], r
+    assert all(t.status == "pending" for t in read_journal(j).trials)
     s = Session("--journal", j)
     s.expect(PROMPT)
     for typed, message in [("1_0", "contains '_'"), ("0,31", "decimal comma"), ("١", "not a")]:

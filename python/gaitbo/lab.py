@@ -97,6 +97,7 @@ __all__ = [
     "cmd_suggest",
     "load_space",
     "main",
+    "parse_integer",
     "parse_number",
     "parse_space",
 ]
@@ -202,6 +203,26 @@ def parse_number(text: str, what: str = "value") -> float:
     if not math.isfinite(v):
         raise ValueError(f"{what}: {text!r} is too large to be a finite number")
     return v
+
+
+def parse_integer(text: str, what: str = "value") -> int:
+    """``text`` as an int, read strictly: ASCII digits with an optional sign (surrounding
+    spaces ignored). Python's ``int`` also accepts ``1_0`` (as 10) and non-ASCII digits
+    (``"١"`` as 1); a trial id must not be read as another one, so these raise ``ValueError``
+    naming ``what`` and the text."""
+    s = text.strip()
+    if re.fullmatch(r"[+-]?[0-9]+", s):
+        return int(s)
+    why = " (contains '_')" if "_" in s else ""
+    raise ValueError(f"{what}: not an integer: {text!r}{why}")
+
+
+def _integer_arg(text: str) -> int:
+    """argparse ``type=`` for trial ids and counts (``parse_integer``)."""
+    try:
+        return parse_integer(text, "value")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("value: ")) from None
 
 
 def _number_arg(text: str) -> float:
@@ -426,6 +447,14 @@ def _toml_module() -> Any:
     return tomllib
 
 
+_BOMS = (
+    (b"\xff\xfe\x00\x00", "UTF-32LE"),
+    (b"\x00\x00\xfe\xff", "UTF-32BE"),
+    (b"\xff\xfe", "UTF-16LE"),
+    (b"\xfe\xff", "UTF-16BE"),
+)
+
+
 def load_space(path: str | os.PathLike[str]) -> Space:
     """Read and validate a space file (TOML); ``ValueError`` naming the key and the value."""
     p = os.fspath(path)
@@ -440,9 +469,11 @@ def load_space(path: str | os.PathLike[str]) -> Space:
     except OSError as exc:
         raise ValueError(f"space: cannot read {p!r}: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
-        raise ValueError(
-            f"space: {p} is not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from None
+        with open(p, "rb") as fh:
+            head = fh.read(4)
+        enc = next((name for bom, name in _BOMS if head.startswith(bom)), None)
+        what = f"is {enc} text" if enc else f"is not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise ValueError(f"space: {p} {what}; save it as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         hint = ""
         with contextlib.suppress(OSError):
@@ -1408,7 +1439,8 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
                 run_no = max((m["run"] for m in t.measurements), default=0) + 1
                 if failed:
                     rest = answer.split(maxsplit=1)[1] if " " in answer else ""
-                    reason = rest or ("fell" if word == "fell" else "failed")
+                    # "f cable loose" -> "cable loose"; "fell over" -> "fell over"
+                    reason = answer if word == "fell" else (rest or "failed")
                     Journal(journal).measurement(t_id, run_no, None, "failed", reason)
                 else:
                     Journal(journal).measurement(t_id, run_no, value)
@@ -1592,7 +1624,7 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--journal", required=True, help=jhelp)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--new", action="store_true", help="hand out a new trial even if one is pending")
-    g.add_argument("--batch", type=int, metavar="N", help="hand out N new trials at once")
+    g.add_argument("--batch", type=_integer_arg, metavar="N", help="hand out N new trials at once")
     p.add_argument(
         "--prior",
         nargs="+",
@@ -1631,7 +1663,7 @@ def add_parsers(subparsers: Any) -> None:
     p = subparsers.add_parser("observe", help="record the measured result of a pending trial")
     p.add_argument("--journal", required=True, help=jhelp)
     result_flags(p, "measured")
-    p.add_argument("--id", type=int, help="trial id (default: the oldest pending trial)")
+    p.add_argument("--id", type=_integer_arg, help="trial id (default: the oldest pending trial)")
     p.add_argument(
         "--force",
         action="store_true",
@@ -1647,7 +1679,9 @@ def add_parsers(subparsers: Any) -> None:
     p = subparsers.add_parser("session", help="interactive loop: the operator types each run")
     p.add_argument("--space", help="space file (TOML); needed to start a journal")
     p.add_argument("--journal", required=True, help=jhelp)
-    p.add_argument("--trials", type=int, metavar="N", help="stop after N trials (default: ask)")
+    p.add_argument(
+        "--trials", type=_integer_arg, metavar="N", help="stop after N trials (default: ask)"
+    )
     p.add_argument(
         "--prior",
         nargs="+",
@@ -1666,7 +1700,7 @@ def add_parsers(subparsers: Any) -> None:
         "retract", help="withdraw a trial's result (append-only; status and model drop it)"
     )
     p.add_argument("--journal", required=True, help=jhelp)
-    p.add_argument("--id", type=int, required=True, help="the trial to retract")
+    p.add_argument("--id", type=_integer_arg, required=True, help="the trial to retract")
     p.add_argument("--reason", help="why, e.g. 'typo' (kept in the journal)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_command(cmd_retract, "retract"))
@@ -1675,7 +1709,7 @@ def add_parsers(subparsers: Any) -> None:
         "amend", help="replace a trial's result (append-only; status and model use the new one)"
     )
     p.add_argument("--journal", required=True, help=jhelp)
-    p.add_argument("--id", type=int, required=True, help="the trial to correct")
+    p.add_argument("--id", type=_integer_arg, required=True, help="the trial to correct")
     result_flags(p, "correct")
     p.set_defaults(func=_command(cmd_amend, "amend"))
 
