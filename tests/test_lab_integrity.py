@@ -565,6 +565,24 @@ def test_status_shows_enough_digits_to_tell_values_apart(tmp_path, space):
     assert [t["value"] for t in status["trials"]] == [float(v) for v in values]  # exact
 
 
+def test_parameters_are_printed_precisely_enough_to_set_them(tmp_path):
+    # The operator sets what `suggest` prints: in a range 1e-6 wide at 1.0, six significant
+    # digits ("1") would be another gait than the trial's.
+    space = tmp_path / "narrow.toml"
+    space.write_text(
+        "[parameters.gain]\nlow = 1.0\nhigh = 1.000001\n[parameters.big]\nlow = -1e300\n"
+        'high = 1e300\n[objective]\ndirection = "minimize"\n'
+    )
+    j = tmp_path / "j.jsonl"
+    r = gaitbo("suggest", "--space", space, "--journal", j)
+    assert r.returncode == 0, r.stderr
+    printed = dict(line.replace(" ", "").split("=") for line in r.stdout.splitlines()[1:3])
+    x = read_journal(j).trials[0].x
+    assert abs(float(printed["gain"]) - x[0]) <= 1e-6 * 1e-6
+    assert abs(float(printed["big"]) - x[1]) <= 1e-6 * 2e300
+    assert len(printed["big"].split("e")[0].replace("-", "").replace(".", "")) <= 6
+
+
 # ---------------------------------------------------------------------------- exit status
 def test_every_exit_status(tmp_path, space, capsys, monkeypatch):
     import fcntl

@@ -916,14 +916,28 @@ def _show(v: float) -> str:
     return exact if digits <= 12 else short
 
 
-def _column(values: Sequence[float | None]) -> list[str]:
+def _column(values: Sequence[float | None], tol: float = 0.0) -> list[str]:
     """Values of one table column with 6 significant digits, or as many more as it takes for
-    distinct values to print differently (up to the exact value)."""
+    distinct values to print differently and each to be within ``tol`` of its value (up to
+    the exact value)."""
     present = [v for v in values if v is not None]
     for digits in range(6, 18):
-        if len({f"{v:.{digits}g}" for v in present}) == len(set(present)):
-            return ["" if v is None else f"{v:.{digits}g}" for v in values]
+        texts = {v: f"{v:.{digits}g}" for v in present}
+        if len(set(texts.values())) == len(texts) and all(
+            abs(float(t) - v) <= tol for v, t in texts.items()
+        ):
+            return ["" if v is None else texts[v] for v in values]
     return ["" if v is None else _exact(v) for v in values]
+
+
+#: A printed parameter value is within this fraction of the parameter's range of the trial's
+#: value: the operator sets what is printed, so it must be the trial (a range 1e-6 wide at
+#: 1.0 needs 13 digits, not 6).
+PARAMETER_PRINT_TOLERANCE = 1e-6
+
+
+def _param_text(p: Parameter, v: float) -> str:
+    return _column([v], PARAMETER_PRINT_TOLERANCE * (p.high - p.low))[0]
 
 
 def _params(space: Space, x: Sequence[float]) -> dict[str, float]:
@@ -933,7 +947,7 @@ def _params(space: Space, x: Sequence[float]) -> dict[str, float]:
 def _param_lines(space: Space, x: Sequence[float]) -> list[str]:
     width = max(len(n) for n in space.names)
     return [
-        f"{p.name:<{width}} = {_fmt(v)}{' ' + p.unit if p.unit else ''}".rstrip()
+        f"{p.name:<{width}} = {_param_text(p, v)}{' ' + p.unit if p.unit else ''}".rstrip()
         for p, v in zip(space.parameters, x)
     ]
 
@@ -1340,7 +1354,10 @@ def cmd_status(args: argparse.Namespace) -> int:
         f"{p.name} [{p.unit}]" if p.unit else p.name for p in space.parameters
     ]
     header += [obj.label(), "status"]
-    columns = [_column([t.x[i] for t in trials]) for i in range(len(space.parameters))]
+    columns = [
+        _column([t.x[i] for t in trials], PARAMETER_PRINT_TOLERANCE * (p.high - p.low))
+        for i, p in enumerate(space.parameters)
+    ]
     values = _column([_measured(space, t) for t in trials])
     rows = [
         [str(t.id), t.source] + [col[k] for col in columns] + [values[k], _status_word(space, t)]
