@@ -49,6 +49,7 @@
 //! # Ok::<(), bo_core::Error>(())
 //! ```
 
+pub mod classifier;
 mod linalg;
 pub mod map;
 pub mod prior;
