@@ -354,3 +354,23 @@ def test_owner_lock_is_per_process_so_a_notebook_can_reopen(tmp_path):
     a.close()
     b.close()
     assert os.path.exists(str(path) + ".owner")
+
+
+# ---------------------------------------------------------------------- falls
+def test_falls_are_an_outcome_of_the_trial_journaled_and_resumed(tmp_path):
+    path = tmp_path / "j.jsonl"
+
+    def walk(x):
+        return _quad(x), {"falls": (int(x[0] > 0.5), 3), "speed": 0.4}
+
+    minimize(walk, [(0.0, 1.0)], n_evals=4, seed=0, journal=path)
+    c = read_journal(path)
+    assert [t.falls for t in c.trials] == [(int(t.x[0] > 0.5), 3) for t in c.trials]
+    assert all("falls" not in t.info and t.info["speed"] == 0.4 for t in c.trials)
+    opt = BayesOpt.resume(path)
+    assert [t["falls"] for t in opt.trials()] == [t.falls for t in c.trials]
+    opt.amend(0, 1.0, falls=(3, 3))
+    assert BayesOpt.resume(path, read_only=True).trial(0)["falls"] == (3, 3)
+    for bad in [(4, 3), (1, 0), (-1, 2), (1.0, 3), "1/3"]:
+        with pytest.raises(ValueError, match="falls"):
+            opt.tell(opt.ask(), 1.0, falls=bad)

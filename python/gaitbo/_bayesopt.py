@@ -126,6 +126,20 @@ def as_value(y: Any, name: str = "y") -> float:
     raise TypeError(f"{name}: need a number, got {type(y).__name__} {y!r}")
 
 
+def check_falls(falls: Any) -> tuple[int, int] | None:
+    """``falls`` as ``(k, m)``: k falls in m >= 1 runs, 0 <= k <= m; ``None`` passes."""
+    if falls is None:
+        return None
+    try:
+        k, m = falls
+        ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (k, m))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not (m >= 1 and 0 <= k <= m):
+        raise ValueError(f"falls: need (k, m) with 0 <= k <= m and m >= 1, got {falls!r}")
+    return (int(k), int(m))
+
+
 def make_config(config: Any, settings: Mapping[str, Any]) -> Config:
     """``config`` (a :class:`Config`, or ``None`` for the defaults) with ``settings`` applied."""
     if config is None:
@@ -389,7 +403,7 @@ class BayesOpt:
             failed = t.status == "failed" or t.y is None
             if t.status == "failed" and t.reason:
                 self._last_failure = t.reason
-            st.tell(t.id, None if failed else float(t.y), t.reason, True)
+            st.tell(t.id, None if failed else float(t.y), t.reason, True, t.falls)
         for t in told:
             if t.status == "retracted":
                 st.retract(t.id)
@@ -485,6 +499,7 @@ class BayesOpt:
         reason: str | None = None,
         info: Mapping[str, Any] | None = None,
         duration: float | None = None,
+        falls: tuple[int, int] | None = None,
     ) -> int:
         """Record the measured value ``y`` of a trial (or that it failed); returns its id.
 
@@ -493,8 +508,10 @@ class BayesOpt:
         else a new user-supplied trial at ``x`` (inside the bounds). ``y`` is a number (a 0-d
         or one-element array counts); NaN/inf or ``failed=True`` marks a failed trial, handled
         by the ``on_error`` setting. ``info`` keeps any other measured criteria in the journal.
+        ``falls=(k, m)``: k of the trial's m runs fell (a fall model learns from it).
         """
         self._writable("tell")
+        falls = check_falls(falls)
         if not failed:
             if y is None:
                 raise ValueError("y: need a value (or failed=True)")
@@ -522,10 +539,11 @@ class BayesOpt:
                 info=dict(info) if info else None,
                 duration=duration,
                 source=source,
+                falls=falls,
             )
         if failed:
             self._last_failure = reason or "failed=True"
-        self._study.tell(tid, y, reason if failed else None, False)
+        self._study.tell(tid, y, reason if failed else None, False, falls)
         return tid
 
     def retract(self, id: int, reason: str | None = None) -> None:
@@ -544,9 +562,11 @@ class BayesOpt:
         failed: bool = False,
         reason: str | None = None,
         info: Mapping[str, Any] | None = None,
+        falls: tuple[int, int] | None = None,
     ) -> None:
         """Replace the result of finished trial ``id`` (journaled; the model uses the new one)."""
         self._writable("amend")
+        falls = check_falls(falls)
         if not failed:
             if y is None:
                 raise ValueError("y: need a value (or failed=True)")
@@ -568,8 +588,9 @@ class BayesOpt:
                 status="failed" if failed else "ok",
                 reason=reason,
                 info=dict(info) if info else None,
+                falls=falls,
             )
-        self._study.amend(int(id), y, reason)
+        self._study.amend(int(id), y, reason, falls)
 
     def warm_start(self, hyperparameters: Sequence[float]) -> None:
         """Start the MAP fits from an earlier model's log-hyperparameters

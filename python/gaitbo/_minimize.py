@@ -75,9 +75,10 @@ class _BadReturn:
 def call_objective(fun: Callable[..., Any], x: np.ndarray) -> tuple[Any, dict[str, Any], Any]:
     """Evaluate ``fun(x)``: ``(value or None if failed, info, failure reason)``.
 
-    ``fun`` returns a number (a 0-d or one-element array counts), or ``(number, info_dict)``.
-    An exception or a NaN/inf value is a failed trial. Any other return value gives a
-    :class:`_BadReturn` in place of the reason.
+    ``fun`` returns a number (a 0-d or one-element array counts), or ``(number, info_dict)``;
+    ``info_dict["falls"] = (k, m)`` reports that k of the trial's m runs fell. An exception
+    or a NaN/inf value is a failed trial. Any other return value gives a :class:`_BadReturn`
+    in place of the reason.
     """
     try:
         out = fun(x)
@@ -231,7 +232,17 @@ def run_loop(
                 break
         if fl.attempt and info is not None:
             info = dict(info, attempts=fl.attempt + 1)
-        opt.tell(id=fl.tid, y=value, failed=value is None, reason=reason, info=info, duration=dt)
+        info = dict(info or {})
+        falls = info.pop("falls", None)
+        opt.tell(
+            id=fl.tid,
+            y=value,
+            failed=value is None,
+            reason=reason,
+            info=info,
+            duration=dt,
+            falls=None if falls is None else tuple(falls),
+        )
         if value is not None:
             best = min(best, value)
         if bar is not None:

@@ -158,6 +158,7 @@ class Trial:
     corrections: list[dict[str, Any]] = field(default_factory=list)  # retract/amend, in order
     claimed_by: str | None = None  # owner ("host:pid") of the claim in force
     claimed_at: str | None = None  # time of that claim
+    falls: tuple[int, int] | None = None  # (k, m): k of the trial's m runs fell, if reported
     line: int | None = None  # line of the record that created the trial (ask, or user tell)
 
     @property
@@ -328,6 +329,21 @@ def _opt_str(rec: dict[str, Any], key: str) -> str | None:
     if v is not None and not isinstance(v, str):
         raise _Bad(f"{rec['type']} record has {key} = {v!r}; need a string or null")
     return v
+
+
+def _falls(rec: dict[str, Any]) -> tuple[int, int] | None:
+    """``falls`` of a tell/amend record: ``[k, m]`` with ``0 <= k <= m``, ``m >= 1``."""
+    v = rec.get("falls")
+    if v is None:
+        return None
+    if (
+        not (
+            isinstance(v, list) and len(v) == 2 and all(_is_int(i) for i in v) and 0 <= v[0] <= v[1]
+        )
+        or v[1] < 1
+    ):
+        raise _Bad(f"falls must be [k, m] with 0 <= k <= m and m >= 1, got {v!r}")
+    return (int(v[0]), int(v[1]))
 
 
 def _opt_dict(rec: dict[str, Any], key: str) -> dict[str, Any] | None:
@@ -725,6 +741,7 @@ class _Reader:
         trial.info = info
         trial.told = rec.get("time")
         trial.duration = rec.get("duration")
+        trial.falls = _falls(rec)
         trial.seq = self.seq
         trial.claimed_by = trial.claimed_at = None  # a result ends any claim
         self.tell_line[tid] = n
@@ -778,6 +795,8 @@ class _Reader:
             trial.status, trial.y, trial.reason = status, y, reason
             if info is not None:
                 trial.info = info
+            if "falls" in rec:
+                trial.falls = _falls(rec)
         trial.corrections.append(applied)
 
     def _claim(self, n: int, rec: dict[str, Any]) -> None:
@@ -838,8 +857,10 @@ class Journal:
         info: dict[str, Any] | None = None,
         duration: float | None = None,
         source: str | None = None,
+        falls: tuple[int, int] | None = None,
     ) -> None:
-        """Record the result of trial ``tid`` (``y`` ``None`` for a failed one)."""
+        """Record the result of trial ``tid`` (``y`` ``None`` for a failed one); ``falls``
+        ``(k, m)``: k of its m runs fell."""
         rec: dict[str, Any] = {"type": "tell", "id": int(tid), "x": x, "y": y, "status": status}
         if reason is not None:
             rec["reason"] = reason
@@ -849,6 +870,8 @@ class Journal:
             rec["duration"] = duration
         if source is not None:
             rec["source"] = source
+        if falls is not None:
+            rec["falls"] = [int(falls[0]), int(falls[1])]
         rec["time"] = _now()
         self._append(rec)
 
@@ -893,9 +916,11 @@ class Journal:
         status: str = "ok",
         reason: str | None = None,
         info: dict[str, Any] | None = None,
+        falls: tuple[int, int] | None = None,
     ) -> None:
         """Replace trial ``tid``'s result: ``y`` with ``status="ok"``, or ``status="failed"``
-        (``y`` ``None``) with its ``reason``; ``info``, when given, replaces the trial's."""
+        (``y`` ``None``) with its ``reason``; ``info`` and ``falls``, when given, replace the
+        trial's."""
         if status not in ("ok", "failed"):
             raise ValueError(f"status: need 'ok' or 'failed', got {status!r}")
         if status == "ok" and not _finite_number(y):
@@ -909,6 +934,8 @@ class Journal:
         }
         if info is not None:
             rec["info"] = info
+        if falls is not None:
+            rec["falls"] = [int(falls[0]), int(falls[1])]
         rec["time"] = _now()
         self._append(rec)
 
