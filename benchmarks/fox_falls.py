@@ -11,8 +11,9 @@ every method). Recorded per (method, seed):
 * ``fall_share``: the share of trials with a fall;
 * ``first_walking_trial``: the first trial (1-based) whose three runs all walk, without a
   fall, faster than 0.3 m/s each (``null``: none did);
-* the check: mean speed of the 5 x 120-s walks (m/s), their falls, and ``walks_2min`` (no fall
-  in any of them);
+* the check: mean speed of the 5 x 120-s walks (m/s), their falls, and ``walks_2min``: no fall
+  in any of them and each at least 0.1 m/s fast (``gaitbo.experiments.fox.WALK_SPEED``: a
+  gait that stands still does not fall either, and does not walk);
 * per trial: the mean speed (m/s) and the number of runs that fell.
 
 Methods (``METHODS``):
@@ -75,6 +76,15 @@ DEFAULT_METHODS = (
     "optuna-gp-falls",
     "ax-falls",
 )
+
+
+def walks_check(speeds: list[float], falls: int) -> bool:
+    """Whether the check *walks*: no fall in any of its walks, and each at least
+    ``gaitbo.experiments.fox.WALK_SPEED`` (0.1 m/s) fast, so that a gait that stands still
+    without falling does not count."""
+    from gaitbo.experiments.fox import WALK_SPEED as MOVING
+
+    return falls == 0 and min(speeds) >= MOVING
 
 
 def _check_method(method: str) -> None:
@@ -201,7 +211,7 @@ def run_one(
         "check_mean_speed": float(check["mean_speed"]),
         "check_speeds": [round(float(v), 5) for v in check["speeds"]],
         "check_falls": int(check["falls"]),
-        "walks_2min": int(check["falls"]) == 0,
+        "walks_2min": walks_check(check["speeds"], int(check["falls"])),
         "speeds": [round(t[0], 4) for t in trials],
         "falls": falls,
         "optimization_s": round(t_opt, 2),
@@ -282,9 +292,10 @@ def report(out: str | os.PathLike[str], methods: list[str] | None = None) -> str
     if not keys:
         raise ValueError(f"methods: no records of {methods} in {out}")
     lines = [
-        "| method | trials | seeds | walk 5 x 120 s without a fall | median 2-min speed (m/s) "
-        "| median fall share | median first walking trial (never) | median wall (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| method | trials | seeds | walk 5 x 120 s without a fall | no fall in 5 x 120 s "
+        "| median 2-min speed (m/s) | median fall share | median first walking trial (never) "
+        "| median wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for k in keys:
         rs = sorted(groups[k], key=lambda r: r["seed"])
@@ -299,6 +310,7 @@ def report(out: str | os.PathLike[str], methods: list[str] | None = None) -> str
         lines.append(
             f"| {k[0]}{' (' + check + ')' if check else ''} | {k[1]} | {len(rs)} "
             f"| {sum(r['walks_2min'] for r in rs)} of {len(rs)} "
+            f"| {sum(r['check_falls'] == 0 for r in rs)} of {len(rs)} "
             f"| {_median([r['check_mean_speed'] for r in rs]):.3f} "
             f"| {_median([r['fall_share'] for r in rs]):.0%} "
             f"| {mf_s} ({never}) "
@@ -308,9 +320,10 @@ def report(out: str | os.PathLike[str], methods: list[str] | None = None) -> str
     lines.append("")
     lines.append(
         f"Seeds {_seed_text(seeds)}; 3 x 12-s runs per trial, the first {keys[0][2]} trials "
-        "uniform random; a trial falls if any of its runs falls; 'walking': all three runs "
-        f"faster than {WALK_SPEED} m/s without a fall; the check walks the recommended gait on "
-        "fresh noise."
+        "uniform random; a trial falls if any of its runs falls; a trial walks if all three runs "
+        f"are faster than {WALK_SPEED} m/s without a fall; the check walks the recommended gait "
+        "on fresh noise, and walks if none of its walks falls and each is at least 0.1 m/s fast "
+        "(a gait that stands still does not fall)."
     )
     return "\n".join(lines)
 

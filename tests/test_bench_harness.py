@@ -141,7 +141,7 @@ def test_fox_falls_writes_resumes_and_reports(tmp_path, capsys):
     for r in recs:
         assert r["seed"] == 0 and len(r["speeds"]) == 5 and len(r["falls"]) == 5
         assert r["fall_share"] == np.mean([f > 0 for f in r["falls"]])
-        assert r["walks_2min"] == (r["check_falls"] == 0)
+        assert r["walks_2min"] == (r["check_falls"] == 0 and min(r["check_speeds"]) >= 0.1)
         assert len(r["check_speeds"]) == 1 and len(r["recommended_x"]) == 8
         first = r["first_walking_trial"]
         assert first is None or (1 <= first <= 5 and r["falls"][first - 1] == 0)
@@ -166,7 +166,13 @@ def test_fox_falls_writes_resumes_and_reports(tmp_path, capsys):
     rows = [s for s in table.splitlines() if s.startswith("| paper") or s.startswith("| random")]
     assert len(rows) == 2
     assert "| random (1 x 2 s) | 5 | 2 |" in table
-    assert "of 2 |" in rows[1] and "of 1 |" in rows[0]
+    assert rows[1].count(" of 2 |") == 2 and rows[0].count(" of 1 |") == 2
+
+
+def test_a_check_that_stands_still_does_not_walk():
+    assert fox_falls.walks_check([0.4, 0.5], 0)
+    assert not fox_falls.walks_check([0.4, 0.5], 1)
+    assert not fox_falls.walks_check([0.4, -0.004], 0)  # no fall, but it did not move
 
 
 def test_fox_falls_keeps_a_record_after_a_torn_line(tmp_path):
