@@ -307,8 +307,12 @@ def _medians(recs: list[dict[str, Any]]) -> dict[tuple, dict[str, float]]:
     return out
 
 
+REPORT_ORDER = ("gaitbo", *(m for m in peer_libs.LIBRARIES if m != "gaitbo"))
+"""Column order of the report: gaitbo, then the peers in ``peer_libs.LIBRARIES`` order."""
+
+
 def _order(methods: set[str]) -> list[str]:
-    rank = {m: i for i, m in enumerate(peer_libs.LIBRARIES)}
+    rank = {m: i for i, m in enumerate(REPORT_ORDER)}
     return sorted(methods, key=lambda m: (rank.get(m, len(rank)), m))
 
 
@@ -393,12 +397,14 @@ def _profile(med: dict[tuple, dict[str, float]], groups: list[tuple], path: Path
     fig = Figure(figsize=(4.2 * n, 3.6))
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, n, squeeze=False)[0]
-    taus = np.logspace(0, 8, 400)
-    colors = {m: f"C{i}" for i, m in enumerate(peer_libs.LIBRARIES)}
+    colors = {m: f"C{i}" for i, m in enumerate(REPORT_ORDER)}
     for ax, (variant, dim) in zip(axes, groups):
         keys = [k for k in med if k[:2] == (variant, dim)]
         methods = _order({m for k in keys for m in med[k]})
         full = [k for k in keys if all(m in med[k] for m in methods)]
+        worst = max((med[k][m] / min(med[k].values()) for k in full for m in methods), default=1)
+        # up to past the largest ratio, so that every curve reaches 1
+        taus = np.logspace(0, max(2.0, math.log10(worst) + 0.3), 400)
         for m in methods:
             ratios = np.array([med[k][m] / min(med[k].values()) for k in full])
             rho = [(ratios <= t).mean() for t in taus]
