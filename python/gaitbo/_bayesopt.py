@@ -23,7 +23,7 @@ import numpy as np
 from gaitbo import _core
 from gaitbo._core import Config
 from gaitbo._interrupt import call_interruptibly
-from gaitbo.journal import Journal, read_journal
+from gaitbo.journal import Journal, JournalInUseError, read_journal
 
 try:  # POSIX advisory locks; absent on Windows, where a single writer is assumed.
     import fcntl as _fcntl
@@ -186,7 +186,7 @@ class _OwnerLock:
             except BlockingIOError:
                 holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
                 os.close(fd)
-                raise RuntimeError(
+                raise JournalInUseError(
                     f"journal {journal} is in use by {holder or 'another process'}; wait for "
                     "it to finish, or stop it (a run resumes from its journal)"
                 ) from None
@@ -407,11 +407,14 @@ class BayesOpt:
         for t in told:
             if t.status == "retracted":
                 st.retract(t.id)
-        last_state = None
+        last_state, state_line = None, -1
         for t in contents.trials:
             if t.state is not None:
-                last_state = t.state
-        st.finish_restore(last_state)
+                last_state, state_line = t.state, t.line if t.line is not None else -1
+        corrected = max(
+            (c.get("line", -1) for t in contents.trials for c in t.corrections), default=-1
+        )
+        st.finish_restore(last_state, corrected > state_line)
 
     def close(self) -> None:
         """Release the journal (its owner lock); the object stays readable."""

@@ -299,9 +299,25 @@ impl Study {
 
     /// End a resume: restore the optimizer state recorded last (if any) and queue the trials
     /// still open to be offered again by [`Study::ask`].
-    pub fn finish_restore(&mut self, state: Option<&OptimizerState>) -> Result<()> {
+    ///
+    /// `corrected_after`: a correction (retract, amend) was recorded after that state. The
+    /// live run then re-derived its data and kept only the fitted hyperparameters, to start
+    /// the next fit from; so does the resumed one (also when the state counts more
+    /// observations than remain after a retraction).
+    pub fn finish_restore(
+        &mut self,
+        state: Option<&OptimizerState>,
+        corrected_after: bool,
+    ) -> Result<()> {
         if let Some(s) = state {
-            self.opt.set_state(s)?;
+            if corrected_after || s.n_fit > self.opt.n_obs() {
+                self.opt.set_state(&OptimizerState {
+                    n_fit: 0,
+                    ..s.clone()
+                })?;
+            } else {
+                self.opt.set_state(s)?;
+            }
         }
         self.reoffer = self.open_ids().into();
         Ok(())

@@ -97,7 +97,7 @@ fn a_resumed_study_asks_what_the_uninterrupted_one_asks() {
             again.tell(t.id, o.clone(), true).unwrap();
         }
     }
-    again.finish_restore(state.as_ref()).unwrap();
+    again.finish_restore(state.as_ref(), false).unwrap();
     let offered = again.ask(2).unwrap();
     assert_eq!(offered[0].id, pending.id); // the pending trial comes back first
     assert!(offered[0].suggestion.is_none());
@@ -119,4 +119,30 @@ fn prior_data_replace_design_points_and_ambiguous_points_need_an_id() {
     assert!(e.contains("tell by id"), "{e}");
     study.abandon(id).unwrap();
     assert_eq!(study.open_trial_at(&first[0].x).unwrap(), Some(first[0].id));
+}
+
+#[test]
+fn a_resume_after_a_retraction_starts_from_the_kept_hyperparameters() {
+    let b = vec![(0.0, 1.0); 2];
+    let s = settings(&[("n_init", json!(2))]);
+    let mut live = Study::new(b.clone(), s.clone()).unwrap();
+    run(&mut live, 3, 0);
+    let _pending = live.ask(1).unwrap(); // its state counts 3 observations
+    let state = live.state();
+    live.retract(1).unwrap();
+    let mut again = Study::new(b, s).unwrap();
+    for t in live.ledger().trials() {
+        again.restore_trial(t.id, &t.x, t.source.name()).unwrap();
+    }
+    again.restored_design();
+    for t in live.ledger().trials() {
+        if let Some(o) = &t.outcome {
+            again.tell(t.id, o.clone(), true).unwrap();
+        }
+    }
+    again.retract(1).unwrap();
+    again.finish_restore(state.as_ref(), true).unwrap();
+    assert_eq!(again.model_values(), live.model_values());
+    let (a, b) = (live.ask(2).unwrap(), again.ask(2).unwrap());
+    assert_eq!(a[0].x, b[1].x); // the same next point once the pending one is offered again
 }

@@ -392,16 +392,18 @@ impl PyStudy {
         self.inner.restored_design()
     }
 
-    /// End a resume: the last recorded optimizer state, and re-offer open trials.
-    #[pyo3(signature = (state=None))]
+    /// End a resume: the last recorded optimizer state, and re-offer open trials;
+    /// `corrected_after`: a correction was recorded after that state.
+    #[pyo3(signature = (state=None, corrected_after=false))]
     fn finish_restore(
         &mut self,
         py: Python<'_>,
         state: Option<&Bound<'_, PyDict>>,
+        corrected_after: bool,
     ) -> PyResult<()> {
         let st = state.map(state_from).transpose()?;
         let inner = &mut self.inner;
-        py.detach(|| inner.finish_restore(st.as_ref()))
+        py.detach(|| inner.finish_restore(st.as_ref(), corrected_after))
             .map_err(to_py_err)
     }
 
