@@ -243,7 +243,8 @@ class BayesOpt:
         Hold the journal exclusively while this object lives (default): a second process
         opening it is refused. ``False`` takes a shared hold (the lab commands).
     **settings
-        Any setting of :class:`gaitbo.Config` (listed below with its default).
+        Any setting of :class:`gaitbo.Config` (listed under "Other Parameters" with its
+        default).
     """
 
     def __init__(
@@ -706,7 +707,7 @@ class BayesOpt:
 
 
 def _settings_doc() -> str:
-    lines = ["", "    Settings (``gaitbo.Config``; each a keyword argument)", "    " + "-" * 52]
+    lines = ["", "    Other Parameters", "    ----------------"]
     for name, accepts, doc in Config.fields():
         lines.append(f"    {name} : {accepts}")
         for para in doc.strip().splitlines():
