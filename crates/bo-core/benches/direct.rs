@@ -3,7 +3,7 @@
 //! Volume and length tolerances are off so that the evaluation budget binds.
 
 use bo_core::direct::{DirectOptions, SelectionRule, minimize, minimize_batch};
-use bo_core::testfns;
+use bo_problems::testfns;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 

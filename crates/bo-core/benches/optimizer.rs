@@ -13,7 +13,7 @@
 
 use bo_core::optimizer::{Optimizer, OptimizerConfig};
 use bo_core::rng::Rng;
-use bo_core::testfns;
+use bo_problems::testfns;
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;

@@ -35,6 +35,7 @@
 //! (useful when the objective, e.g. an acquisition function, is cheaper in batches). Both give
 //! bit-identical results.
 
+use crate::cancel::{self, Interrupt, Never};
 use crate::error::{Error, Result};
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
@@ -202,7 +203,21 @@ pub struct DirectResult {
 ///     .unwrap();
 /// assert!(r.f < 1e-6);
 /// ```
-pub fn minimize<F>(mut f: F, bounds: &[(f64, f64)], opts: &DirectOptions) -> Result<DirectResult>
+pub fn minimize<F>(f: F, bounds: &[(f64, f64)], opts: &DirectOptions) -> Result<DirectResult>
+where
+    F: FnMut(&[f64]) -> Result<f64>,
+{
+    minimize_with_interrupt(f, bounds, opts, &Never)
+}
+
+/// [`minimize`] that polls `interrupt` before every iteration and stops with
+/// [`Error::Interrupted`] once it fires ([`crate::cancel`]).
+pub fn minimize_with_interrupt<F>(
+    mut f: F,
+    bounds: &[(f64, f64)],
+    opts: &DirectOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<DirectResult>
 where
     F: FnMut(&[f64]) -> Result<f64>,
 {
@@ -216,6 +231,7 @@ where
         },
         bounds,
         opts,
+        interrupt,
     )
 }
 
@@ -227,7 +243,21 @@ pub fn minimize_batch<F>(f: F, bounds: &[(f64, f64)], opts: &DirectOptions) -> R
 where
     F: FnMut(&[f64], &mut [f64]) -> Result<()>,
 {
-    run(f, bounds, opts)
+    run(f, bounds, opts, &Never)
+}
+
+/// [`minimize_batch`] that polls `interrupt` before every iteration and stops with
+/// [`Error::Interrupted`] once it fires ([`crate::cancel`]).
+pub fn minimize_batch_with_interrupt<F>(
+    f: F,
+    bounds: &[(f64, f64)],
+    opts: &DirectOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<DirectResult>
+where
+    F: FnMut(&[f64], &mut [f64]) -> Result<()>,
+{
+    run(f, bounds, opts, interrupt)
 }
 
 /// Check `bounds` and `opts`; returns the evaluation budget as used by the stopping test.
@@ -702,7 +732,12 @@ impl Engine {
 }
 
 /// The DIRECT engine behind [`minimize`] and [`minimize_batch`].
-fn run<F>(mut f: F, bounds: &[(f64, f64)], opts: &DirectOptions) -> Result<DirectResult>
+fn run<F>(
+    mut f: F,
+    bounds: &[(f64, f64)],
+    opts: &DirectOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<DirectResult>
 where
     F: FnMut(&[f64], &mut [f64]) -> Result<()>,
 {
@@ -754,6 +789,7 @@ where
     let mut termination = DirectTermination::MaxIter;
     let mut t = 1usize;
     loop {
+        cancel::check(interrupt)?;
         // Build the plan of this iteration: which rectangles to divide and their children.
         plan.clear();
         dims.clear();

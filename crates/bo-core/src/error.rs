@@ -27,6 +27,9 @@ pub enum Error {
     },
     /// A user callback asked to stop (e.g. it raised a Python exception); the caller holds the cause.
     Aborted(String),
+    /// The caller's [`crate::cancel::Interrupt`] asked to stop; the work was abandoned between
+    /// two steps and its object is left usable.
+    Interrupted,
 }
 
 impl Error {
@@ -55,6 +58,7 @@ impl fmt::Display for Error {
             ),
             Error::NonFinite { what } => write!(f, "non-finite value in {what}"),
             Error::Aborted(why) => write!(f, "aborted by callback: {why}"),
+            Error::Interrupted => write!(f, "interrupted: the caller asked to stop"),
         }
     }
 }

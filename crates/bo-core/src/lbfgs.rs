@@ -64,6 +64,7 @@ use std::collections::VecDeque;
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::cancel::{self, Interrupt, Never};
 use crate::error::{Error, Result};
 
 /// Most function evaluations one line search may use before it counts as failed (as in the
@@ -1162,10 +1163,26 @@ fn search_direction(x: &[f64], g: &[f64], bx: &BoxBounds, mem: &Memory) -> Optio
 /// mismatch, NaN bounds, `lo > hi`, or invalid options; [`Error::NonFinite`] if `f` or its
 /// gradient is not finite at the (projected) start point.
 pub fn minimize<F>(
+    f: F,
+    x0: &[f64],
+    bounds: Option<&[(f64, f64)]>,
+    opts: &LbfgsOptions,
+) -> Result<LbfgsResult>
+where
+    F: FnMut(&[f64], &mut [f64]) -> Result<f64>,
+{
+    minimize_with_interrupt(f, x0, bounds, opts, &Never)
+}
+
+/// [`minimize`] that polls `interrupt` before every iteration and stops with
+/// [`Error::Interrupted`] once it fires ([`crate::cancel`]); the iterate reached so far is
+/// dropped.
+pub fn minimize_with_interrupt<F>(
     mut f: F,
     x0: &[f64],
     bounds: Option<&[(f64, f64)]>,
     opts: &LbfgsOptions,
+    interrupt: &dyn Interrupt,
 ) -> Result<LbfgsResult>
 where
     F: FnMut(&[f64], &mut [f64]) -> Result<f64>,
@@ -1215,6 +1232,7 @@ where
         if nit >= opts.max_iter {
             return finish(x, fx, g, nit, nfev, Termination::MaxIterations);
         }
+        cancel::check(interrupt)?;
         let Some(d) = search_direction(&x, &g, &bx, &mem) else {
             if mem.is_empty() {
                 // Even the steepest-descent model is unusable (e.g. |g|² overflows).

@@ -8,9 +8,11 @@
 //!   [`OptimizerConfig::refit_growth`]), and in between observations extend the Cholesky
 //!   factor in O(n²) with the hyperparameters kept.
 //! * Lines 5–6 (acquisition and its optimum): the acquisition (GP-UCB by default) is minimized
-//!   by DIRECT over the unit cube (each DIRECT iteration's candidates evaluated in one batch),
-//!   then the best DIRECT points are refined by L-BFGS-B with analytic gradients (paper
-//!   Section 2.4), the starts in parallel.
+//!   over the unit cube by the acquisition optimizer [`crate::acqopt::AcquisitionOptimizer`]:
+//!   DIRECT (each iteration's candidates evaluated in one batch), then L-BFGS-B with analytic
+//!   gradients from the best DIRECT points (paper Section 2.4), the starts in parallel.
+//! * Long work can be cancelled: [`Optimizer::ask_with_interrupt`] polls a
+//!   [`crate::cancel::Interrupt`] in the refit and the acquisition search.
 //! * The recommendation is the evaluated point with the lowest posterior mean, not the luckiest
 //!   observation: under noise the latter is biased low.
 //!
@@ -18,19 +20,19 @@
 //! only on the number of observations, so a run resumed from its journal makes the same
 //! choices as an uninterrupted one.
 
+use crate::acqopt::{AcquisitionOptimizer, DuplicateFilter};
 use crate::acquisition::{AcqContext, Acquisition};
+use crate::cancel::{Interrupt, Never};
 use crate::design::Design;
-use crate::direct::{self, DirectOptions, SelectionRule};
 use crate::error::{Error, Result};
 use crate::gp::{
-    BatchWorkspace, FitOptions, GaussianProcess, HyperBounds, HyperPrior, Hyperparameters,
-    LogNormalPrior, MeanFunction,
+    FitOptions, GaussianProcess, HyperBounds, HyperPrior, Hyperparameters, LogNormalPrior,
+    MeanFunction,
 };
 use crate::kernel::KernelKind;
-use crate::lbfgs::{self, LbfgsOptions};
+use crate::lbfgs::LbfgsOptions;
 use crate::rng::Rng;
 use crate::transform::{FittedTransform, OutputTransform};
-use rayon::prelude::*;
 
 /// Default [`OptimizerConfig::refit_growth`]: 0, a refit at every observation (with the
 /// default `refit_every = 1`). Measured on the 8-D stochastic LQR with the default settings
@@ -370,14 +372,13 @@ const STREAM_DUPLICATE: u64 = 0x4000_0000;
 
 /// With a deterministic objective, a candidate closer than this to an evaluated point (or a
 /// pending one), in length-scale units (`sqrt(sum(((u - x_i) / l_i)^2))`), is taken only if
-/// its posterior mean improves on the incumbent; otherwise the next-best candidate is. Why:
-/// that close to noise-free data the predictive std is too small (and too much round-off)
-/// to justify a trial by optimism, and the acquisition's minimum can then sit on an
-/// evaluated point: on Hartmann-6, 100 of 190 iterations went to re-evaluating one point on
-/// the box boundary, and 16 of 30 seeds ended in a local optimum (20 of 30 reach the global
-/// one with this rule; BENCHMARKS.md). A predicted improvement keeps the fine convergence
-/// next to the best point (a plain exclusion at this radius cost noise-free Branin two
-/// orders of magnitude of regret).
+/// its posterior mean improves on the incumbent; otherwise the next-best candidate is
+/// ([`crate::acqopt::DuplicateFilter`]). Why: that close to noise-free data the predictive std
+/// is too small (and too much round-off) to justify a trial by optimism, and the
+/// acquisition's minimum can then sit on an evaluated point, so the search would spend its
+/// trials re-evaluating one point; the predicted-improvement exception keeps the fine
+/// convergence next to the best point, which a plain exclusion at this radius loses. The
+/// measurements are in BENCHMARKS.md (a deterministic objective is never re-evaluated).
 pub const DUPLICATE_SCALED_DISTANCE: f64 = 1e-3;
 
 impl Optimizer {
@@ -599,6 +600,12 @@ impl Optimizer {
     /// Bring the GP up to date with all observations: a MAP refit when due, otherwise
     /// incremental rank-one extensions with the current hyperparameters.
     fn update_model(&mut self) -> Result<()> {
+        self.update_model_with(&Never)
+    }
+
+    /// [`Optimizer::update_model`] polling `interrupt` in the MAP refit. An interrupted refit
+    /// leaves the model as it was (the next call redoes the same refit).
+    fn update_model_with(&mut self, interrupt: &dyn Interrupt) -> Result<()> {
         let n = self.n_obs();
         if n == 0 || (self.gp.is_some() && self.n_in_gp == n) {
             return Ok(());
@@ -632,13 +639,14 @@ impl Optimizer {
                 seed: Rng::from_stream(self.cfg.seed, STREAM_FIT + n as u64).next_u64(),
                 ..FitOptions::default()
             };
-            let (gp, _report) = GaussianProcess::fit(
+            let (gp, _report) = GaussianProcess::fit_with_interrupt(
                 self.cfg.kernel,
                 &initial,
                 MeanFunction::Zero,
                 &self.xu,
                 &w,
                 &opts,
+                interrupt,
             )?;
             self.warm = Some(gp.log_hyperparameters());
             self.gp = Some(gp);
@@ -663,6 +671,18 @@ impl Optimizer {
     /// being evaluated but not yet told. Pending points are added to a copy of the model at
     /// their predicted mean (kriging believer), so a batch spreads out.
     pub fn ask(&mut self, pending: &[f64]) -> Result<Suggestion> {
+        self.ask_with_interrupt(pending, &Never)
+    }
+
+    /// [`Optimizer::ask`] that polls `interrupt` ([`crate::cancel`]) in the MAP refit and in
+    /// the acquisition search (between DIRECT iterations, L-BFGS-B iterations and MAP starts)
+    /// and returns [`Error::Interrupted`] once it fires. The optimizer stays usable: nothing
+    /// is handed out, and the next `ask` returns what an uninterrupted one would have.
+    pub fn ask_with_interrupt(
+        &mut self,
+        pending: &[f64],
+        interrupt: &dyn Interrupt,
+    ) -> Result<Suggestion> {
         if !pending.len().is_multiple_of(self.d) {
             return Err(Error::invalid(
                 "pending",
@@ -678,9 +698,8 @@ impl Optimizer {
         }
         if self.init_used < self.init_points.len() {
             let u = self.init_points[self.init_used].clone();
-            self.init_used += 1;
             let (mean, std, band95) = if self.n_obs() > 0 {
-                self.update_model()?;
+                self.update_model_with(interrupt)?;
                 let gp = self.gp.as_ref().expect("model updated");
                 let mut ws = gp.workspace();
                 let (mu, var) = gp.predict_one(&u, &mut ws);
@@ -688,6 +707,8 @@ impl Optimizer {
             } else {
                 (f64::NAN, f64::NAN, (f64::NAN, f64::NAN))
             };
+            // Counted only once the point is handed out (a failed refit hands out nothing).
+            self.init_used += 1;
             return Ok(Suggestion {
                 x: self.to_user(&u),
                 source: Source::Init,
@@ -713,7 +734,7 @@ impl Optimizer {
                 band95: (f64::NAN, f64::NAN),
             });
         }
-        self.update_model()?;
+        self.update_model_with(interrupt)?;
         let base = self.gp.as_ref().expect("model updated");
         let believer;
         let gp = if pending.is_empty() {
@@ -750,6 +771,7 @@ impl Optimizer {
             &self.cfg.inner,
             best_obs,
             exclude,
+            interrupt,
         )?;
         let kappa = self.cfg.acquisition.kappa(&ctx);
         let mut ws = gp.workspace();
@@ -901,15 +923,14 @@ impl Optimizer {
     }
 }
 
-/// Minimize the acquisition over the unit cube: DIRECT for the global picture, then L-BFGS-B
-/// from the best DIRECT points and from `best_obs` (the observed point of lowest posterior
-/// mean: the acquisition is often lowest near it). Returns `(u, value)`.
+/// Minimize the acquisition over the unit cube with the acquisition optimizer
+/// ([`AcquisitionOptimizer`]: DIRECT, then L-BFGS-B from the best DIRECT points and from
+/// `best_obs`, the observed point of lowest posterior mean, near which the acquisition is
+/// often lowest). Returns `(u, value)`.
 ///
-/// DIRECT hands each iteration's new points over at once and they are evaluated by
-/// [`GaussianProcess::predict_batch`] (one blocked triangular solve for all of them, buffers
-/// reused across iterations). The L-BFGS-B starts are independent and run on the rayon pool,
-/// each with its own workspace; the winner is chosen in start order (ties to the earlier start,
-/// DIRECT's answer first), so the result does not depend on the number of threads.
+/// With `exclude` (a deterministic objective) the best candidate that the
+/// [`DuplicateFilter`] accepts is taken; if it accepts none, a uniform random point from
+/// `exclude`'s generator (scored for the report).
 fn optimize_acquisition(
     gp: &GaussianProcess,
     acq: &Acquisition,
@@ -917,86 +938,27 @@ fn optimize_acquisition(
     inner: &InnerOptions,
     best_obs: Option<&[f64]>,
     exclude: Option<Rng>,
+    interrupt: &dyn Interrupt,
 ) -> Result<(Vec<f64>, f64)> {
     let d = gp.dim();
     let unit = vec![(0.0, 1.0); d];
-    let dopts = DirectOptions {
-        max_evals: Some(inner.direct_evals_per_dim * d),
-        keep_best: inner.lbfgs_starts.max(1),
-        // The published convex-hull rule needs fewer evaluations than scipy's variant for the
-        // same accuracy (see `direct` docs), and the acquisition is evaluated thousands of times.
-        rule: SelectionRule::ConvexHull,
-        ..DirectOptions::default()
-    };
-    let mut bws = BatchWorkspace::default();
-    let (mut mu, mut var) = (Vec::new(), Vec::new());
-    let dres = direct::minimize_batch(
-        |xs, out| {
-            let m = out.len();
-            mu.resize(m, 0.0);
-            var.resize(m, 0.0);
-            gp.predict_batch(xs, &mut bws, &mut mu, &mut var);
-            for ((o, &a), &b) in out.iter_mut().zip(&mu).zip(&var) {
-                *o = acq.value(ctx, a, b);
-            }
-            Ok(())
-        },
-        &unit,
-        &dopts,
-    )?;
-    let mut starts: Vec<Vec<f64>> = dres.best.iter().map(|(x, _)| x.clone()).collect();
-    if let Some(p) = best_obs {
-        starts.push(p.to_vec());
-    }
-    let lopts = LbfgsOptions {
-        max_iter: inner.lbfgs_max_iter,
-        gtol: 1e-9,
-        ..LbfgsOptions::default()
-    };
-    let refine = |s: &Vec<f64>| -> Option<(Vec<f64>, f64)> {
-        let mut ws = gp.workspace();
-        let mut dmu = vec![0.0; d];
-        let mut dvar = vec![0.0; d];
-        let r = lbfgs::minimize(
-            |u, g| {
-                let (mu, var) = gp.predict_with_grad(u, &mut ws, &mut dmu, &mut dvar);
-                Ok(acq.value_and_grad(ctx, mu, var, &dmu, &dvar, g))
-            },
-            s,
-            Some(&unit),
-            &lopts,
-        );
-        // A failed local refinement keeps the DIRECT answer; it is never fatal.
-        r.ok().filter(|r| r.f.is_finite()).map(|r| (r.x, r.f))
-    };
-    let refined: Vec<Option<(Vec<f64>, f64)>> = if gp.n() >= PAR_LBFGS_MIN_N && starts.len() > 1 {
-        starts.par_iter().map(refine).collect()
-    } else {
-        starts.iter().map(refine).collect()
-    };
-    // DIRECT's answer first: on a tie it wins (a stable sort), as it always has.
-    let mut candidates = vec![(dres.x, dres.f)];
-    candidates.extend(refined.into_iter().flatten());
-    candidates.extend(dres.best);
-    for (x, _) in candidates.iter_mut() {
-        for v in x.iter_mut() {
-            *v = v.clamp(0.0, 1.0);
-        }
-    }
-    candidates.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let search = AcquisitionOptimizer::new()
+        .direct_evals_per_dim(inner.direct_evals_per_dim)
+        .local_starts(inner.lbfgs_starts)
+        .lbfgs_max_iter(inner.lbfgs_max_iter)
+        .parallel(gp.n() >= PAR_LBFGS_MIN_N);
+    let extra: Vec<&[f64]> = best_obs.into_iter().collect();
+    let candidates = search.minimize_acquisition(gp, acq, *ctx, &unit, &extra, interrupt)?;
     let Some(mut rng) = exclude else {
-        return Ok(candidates.swap_remove(0));
+        return Ok(candidates.into_best());
+    };
+    let filter = DuplicateFilter {
+        min_scaled_distance: DUPLICATE_SCALED_DISTANCE,
     };
     let mut ws = gp.workspace();
-    let mut informative = |u: &[f64]| {
-        let far = gp.x_train().chunks_exact(d).all(|x| {
-            gp.kernel().scaled_sq_dist(u, x)
-                >= DUPLICATE_SCALED_DISTANCE * DUPLICATE_SCALED_DISTANCE
-        });
-        far || gp.predict_mean(u, &mut ws) < ctx.best()
-    };
-    if let Some(i) = candidates.iter().position(|(u, _)| informative(u)) {
-        return Ok(candidates.swap_remove(i));
+    if let Some(c) = candidates.into_first_accepted(|u| filter.accepts(gp, u, ctx.best(), &mut ws))
+    {
+        return Ok(c);
     }
     // Every candidate re-evaluates a point without a predicted gain: the model has nothing
     // better to offer there, so explore (a uniform random point, scored for the report).

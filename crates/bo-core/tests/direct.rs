@@ -7,7 +7,7 @@ use bo_core::Error;
 use bo_core::direct::{
     DirectOptions, DirectResult, DirectTermination, SelectionRule, minimize, minimize_batch,
 };
-use bo_core::testfns::{self, TestFunction};
+use bo_problems::testfns::{self, TestFunction};
 
 const SIX: [&str; 6] = [
     "branin",

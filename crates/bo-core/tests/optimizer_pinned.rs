@@ -12,7 +12,7 @@ use bo_core::acquisition::Acquisition;
 use bo_core::kernel::KernelKind;
 use bo_core::optimizer::{Optimizer, OptimizerConfig};
 use bo_core::rng::Rng;
-use bo_core::testfns;
+use bo_problems::testfns;
 
 /// 15 asks on Branin, seed 0, the default configuration (SE-ARD, GP-UCB, noise estimated).
 fn branin_run() -> Vec<(Vec<f64>, f64)> {

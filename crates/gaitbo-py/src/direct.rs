@@ -1,9 +1,9 @@
-//! Bindings for `bo_core::direct` (the DIRECT optimizer) and `bo_core::testfns` (benchmark
+//! Bindings for `bo_core::direct` (the DIRECT optimizer) and `bo_problems::testfns` (benchmark
 //! functions with known optima, class `TestFunction`).
 
 use crate::convert::{CallbackError, to_py_err};
 use bo_core::direct::{DirectOptions, SelectionRule};
-use bo_core::testfns;
+use bo_problems::testfns;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

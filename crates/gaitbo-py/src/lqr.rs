@@ -1,7 +1,7 @@
-//! Bindings for `bo_core::lqr`: the class `gaitbo._core.StochasticLqr` (wrapped by
+//! Bindings for `bo_problems::lqr`: the class `gaitbo._core.StochasticLqr` (wrapped by
 //! `gaitbo.problems.StochasticLQR`, which normalizes array arguments first).
 
-use bo_core::lqr::{LqrConfig, StochasticLqr};
+use bo_problems::lqr::{LqrConfig, StochasticLqr};
 use nalgebra::DMatrix;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -18,7 +18,7 @@ fn to_numpy<'py>(py: Python<'py>, x: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>>
     Array2::from_shape_fn(x.shape(), |(i, j)| x[(i, j)]).into_pyarray(py)
 }
 
-/// The stochastic LQR of Calandra et al. (2014), Section 3.1 (see `bo_core::lqr`).
+/// The stochastic LQR of Calandra et al. (2014), Section 3.1 (see `bo_problems::lqr`).
 ///
 /// Missing matrices default to: `A`, `B` the 2-state, 4-control defaults; `Q = I_n`,
 /// `R = 0.1 I_m`, `W = 0.01 I_n` for the dimensions of the given `A`, `B`.

@@ -11,9 +11,10 @@
 use super::prior::{HyperBounds, HyperPrior, Hyperparameters};
 use super::{GaussianProcess, MeanFunction, factor_with_jitter, gram_lower, lml_from_parts};
 use super::{lml_gradient, solve_alpha};
+use crate::cancel::{Interrupt, Never};
 use crate::error::{Error, Result};
 use crate::kernel::KernelKind;
-use crate::lbfgs::{LbfgsOptions, Termination, minimize};
+use crate::lbfgs::{LbfgsOptions, Termination, minimize_with_interrupt};
 use crate::rng::Rng;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -206,6 +207,18 @@ impl GaussianProcess {
     /// Errors: invalid options ([`Error::InvalidArgument`] naming `"restarts"`, `"bounds"` or
     /// `"prior"`), or the error of the first start if every start failed.
     pub fn optimize_hyperparameters(&mut self, opts: &FitOptions) -> Result<FitReport> {
+        self.optimize_hyperparameters_with_interrupt(opts, &Never)
+    }
+
+    /// [`GaussianProcess::optimize_hyperparameters`] that polls `interrupt` before every
+    /// start and every L-BFGS-B iteration ([`crate::cancel`]). Once it fires, the starts
+    /// still running stop at their next iteration, the starts not yet begun do not begin,
+    /// and the call returns [`Error::Interrupted`] with the GP unchanged.
+    pub fn optimize_hyperparameters_with_interrupt(
+        &mut self,
+        opts: &FitOptions,
+        interrupt: &dyn Interrupt,
+    ) -> Result<FitReport> {
         if opts.restarts == 0 {
             return Err(Error::invalid("restarts", "need at least 1 start, got 0"));
         }
@@ -238,9 +251,19 @@ impl GaussianProcess {
             .collect();
         let gp: &GaussianProcess = self;
         let run = |start: &Vec<f64>| -> RestartOutcome {
+            if interrupt.should_stop() {
+                return RestartOutcome {
+                    start: start.clone(),
+                    theta: start.clone(),
+                    log_posterior: f64::NEG_INFINITY,
+                    nfev: 0,
+                    termination: None,
+                    error: Some(Error::Interrupted),
+                };
+            }
             let mut obj = Objective::new(gp, opts.prior.as_ref());
             let mut nfev = 0usize;
-            let res = minimize(
+            let res = minimize_with_interrupt(
                 |t: &[f64], g: &mut [f64]| {
                     nfev += 1;
                     // A trial θ where K cannot be factorized or the value overflows is reported
@@ -255,6 +278,7 @@ impl GaussianProcess {
                 start,
                 Some(&bounds),
                 &opts.lbfgs,
+                interrupt,
             );
             match res {
                 Ok(r) => RestartOutcome {
@@ -280,6 +304,9 @@ impl GaussianProcess {
         } else {
             starts.iter().map(run).collect()
         };
+        if outcomes.iter().any(|o| o.error == Some(Error::Interrupted)) {
+            return Err(Error::Interrupted);
+        }
         let mut best: Option<usize> = None;
         for (i, o) in outcomes.iter().enumerate() {
             if o.error.is_none()

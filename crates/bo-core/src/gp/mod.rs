@@ -56,8 +56,9 @@ pub mod prior;
 pub use map::{FitOptions, FitReport};
 pub use prior::{HyperBounds, HyperPrior, Hyperparameters, LogNormalPrior};
 
+use crate::cancel::{Interrupt, Never};
 use crate::error::{Error, Result};
-use crate::kernel::{Kernel, KernelKind};
+use crate::kernel::{Kernel, KernelKind, StationaryKernel, with_kernel};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -241,6 +242,16 @@ pub(crate) fn gram_lower(
     d: usize,
     k: &mut DMatrix<f64>,
 ) {
+    with_kernel!(kind, K => gram_lower_with::<K>(sf2, sw2, xs, d, k))
+}
+
+fn gram_lower_with<K: StationaryKernel>(
+    sf2: f64,
+    sw2: f64,
+    xs: &[f64],
+    d: usize,
+    k: &mut DMatrix<f64>,
+) {
     let n = xs.len() / d;
     debug_assert_eq!(k.nrows(), n);
     let s = k.as_mut_slice();
@@ -249,9 +260,30 @@ pub(crate) fn gram_lower(
         let col = &mut s[j * n..(j + 1) * n];
         col[j] = sf2 + sw2;
         for i in j + 1..n {
-            col[i] = sf2 * kind.value(sq_dist(&xs[i * d..(i + 1) * d], xj));
+            col[i] = sf2 * K::profile(sq_dist(&xs[i * d..(i + 1) * d], xj));
         }
     }
+}
+
+/// `k_j = s_f² ρ(‖xs_j − z‖²)` for the scaled training points `xs` (row-major, `out.len()`
+/// rows) against the scaled query `z`, written to `out`; returns `mean + Σ_j k_j alpha_j`.
+#[inline]
+fn cross_kernel<K: StationaryKernel>(
+    sf2: f64,
+    xs: &[f64],
+    d: usize,
+    z: &[f64],
+    mean: f64,
+    alpha: &[f64],
+    out: &mut [f64],
+) -> f64 {
+    let mut mu = mean;
+    for (j, kv) in out.iter_mut().enumerate() {
+        let v = sf2 * K::profile(sq_dist(&xs[j * d..(j + 1) * d], z));
+        *kv = v;
+        mu += v * alpha[j];
+    }
+    mu
 }
 
 /// Factor the (noisy, lower-triangle) Gram matrix `k` into `l` with the escalating-jitter ladder.
@@ -345,19 +377,6 @@ pub(crate) fn lml_from_parts(l: &DMatrix<f64>, fit: f64) -> f64 {
     -0.5 * fit - logdet_half - 0.5 * n as f64 * LN_2PI
 }
 
-/// `−2 ρ'(r²) / ρ(r²)`: turns a stored kernel value into `−2 s_f² ρ'(r²)` without a second
-/// `exp` (1 for SE; `(5/3)(1 + s)/(1 + s + s²/3)`, `s = √(5 r²)`, for Matérn-5/2).
-#[inline]
-fn neg2_dlogrho(kind: KernelKind, r2: f64) -> f64 {
-    match kind {
-        KernelKind::SeArd => 1.0,
-        KernelKind::Matern52 => {
-            let s = (5.0 * r2).sqrt();
-            (5.0 / 3.0) * (1.0 + s) / (1.0 + s + s * s / 3.0)
-        }
-    }
-}
-
 /// Gradient of the log marginal likelihood with respect to
 /// `θ = [log l_1..d, log s_f², log s_w²]`, `½ tr((ααᵀ − K⁻¹) ∂K/∂θ_j)`, written to `grad`
 /// (length d + 2). `k` is the Gram matrix of [`gram_lower`] (lower triangle read), `l` its
@@ -366,6 +385,22 @@ fn neg2_dlogrho(kind: KernelKind, r2: f64) -> f64 {
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn lml_gradient(
     kind: KernelKind,
+    sf2: f64,
+    sw2: f64,
+    xs: &[f64],
+    d: usize,
+    k: &DMatrix<f64>,
+    l: &DMatrix<f64>,
+    alpha: &[f64],
+    linv: &mut DMatrix<f64>,
+    kinv: &mut DMatrix<f64>,
+    grad: &mut [f64],
+) {
+    with_kernel!(kind, K => lml_gradient_with::<K>(sf2, sw2, xs, d, k, l, alpha, linv, kinv, grad))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn lml_gradient_with<K: StationaryKernel>(
     sf2: f64,
     sw2: f64,
     xs: &[f64],
@@ -397,7 +432,8 @@ pub(crate) fn lml_gradient(
             let xi = &xs[i * d..(i + 1) * d];
             let wk = w * k_col[i];
             g_sf += wk;
-            // ∂K_ij/∂log l_p = −2 s_f² ρ'(r²) (xs_ip − xs_jp)²
+            // ∂K_ij/∂log l_p = −2 s_f² ρ'(r²) (xs_ip − xs_jp)², with −2 s_f² ρ'(r²) =
+            // K_ij · (−2 ρ'/ρ): the stored value times the kernel's ratio (no second `exp`).
             let mut r2 = 0.0;
             for p in 0..d {
                 let t = xi[p] - xj[p];
@@ -405,7 +441,7 @@ pub(crate) fn lml_gradient(
                 acc[p] = t2;
                 r2 += t2;
             }
-            let c = wk * neg2_dlogrho(kind, r2);
+            let c = wk * K::neg2_dlog_profile(r2);
             for p in 0..d {
                 grad[p] += c * acc[p];
             }
@@ -478,8 +514,23 @@ impl GaussianProcess {
         y: &[f64],
         opts: &FitOptions,
     ) -> Result<(Self, FitReport)> {
+        GaussianProcess::fit_with_interrupt(kind, initial, mean, x, y, opts, &Never)
+    }
+
+    /// [`GaussianProcess::fit`] that polls `interrupt` during the MAP fit (see
+    /// [`GaussianProcess::optimize_hyperparameters_with_interrupt`]); returns
+    /// [`Error::Interrupted`] once it fires.
+    pub fn fit_with_interrupt(
+        kind: KernelKind,
+        initial: &Hyperparameters,
+        mean: MeanFunction,
+        x: &[f64],
+        y: &[f64],
+        opts: &FitOptions,
+        interrupt: &dyn Interrupt,
+    ) -> Result<(Self, FitReport)> {
         let mut gp = GaussianProcess::new(kind, initial, mean, x, y)?;
-        let report = gp.optimize_hyperparameters(opts)?;
+        let report = gp.optimize_hyperparameters_with_interrupt(opts, interrupt)?;
         Ok((gp, report))
     }
 
@@ -742,25 +793,22 @@ impl GaussianProcess {
         let n = self.n();
         let d = self.d;
         let cnt = mean_out.len();
-        let kind = self.kernel.kind();
         let sf2 = self.kernel.signal_variance();
         let il = self.kernel.inv_lengthscales();
         let mut kq = DMatrix::zeros(n, cnt);
         let mut z = vec![0.0; d];
-        for c in 0..cnt {
-            let qc = &q[c * d..(c + 1) * d];
-            for p in 0..d {
-                z[p] = qc[p] * il[p];
+        with_kernel!(self.kernel.kind(), K => {
+            let cols = kq.as_mut_slice();
+            for c in 0..cnt {
+                let qc = &q[c * d..(c + 1) * d];
+                for p in 0..d {
+                    z[p] = qc[p] * il[p];
+                }
+                let col = &mut cols[c * n..(c + 1) * n];
+                mean_out[c] =
+                    cross_kernel::<K>(sf2, &self.xs, d, &z, self.mean_value, &self.alpha, col);
             }
-            let col = kq.column_mut(c);
-            let mut mu = self.mean_value;
-            for (j, kv) in col.into_iter().enumerate() {
-                let v = sf2 * kind.value(sq_dist(&self.xs[j * d..(j + 1) * d], &z));
-                *kv = v;
-                mu += v * self.alpha[j];
-            }
-            mean_out[c] = mu;
-        }
+        });
         linalg::solve_lower_in_place(self.l.as_view(), kq.as_view_mut());
         for (c, out) in var_out.iter_mut().enumerate() {
             let vv: f64 = kq.column(c).iter().map(|v| v * v).sum();
@@ -834,23 +882,19 @@ impl GaussianProcess {
         s: &mut BatchScratch,
     ) {
         let (n, d, cnt) = (self.n(), self.d, mean_out.len());
-        let kind = self.kernel.kind();
         let sf2 = self.kernel.signal_variance();
         let il = self.kernel.inv_lengthscales();
         s.z.resize(d, 0.0);
-        for c in 0..cnt {
-            for p in 0..d {
-                s.z[p] = q[c * d + p] * il[p];
+        with_kernel!(self.kernel.kind(), K => {
+            for c in 0..cnt {
+                for p in 0..d {
+                    s.z[p] = q[c * d + p] * il[p];
+                }
+                let col = &mut kq[c * n..(c + 1) * n];
+                mean_out[c] =
+                    cross_kernel::<K>(sf2, &self.xs, d, &s.z, self.mean_value, &self.alpha, col);
             }
-            let col = &mut kq[c * n..(c + 1) * n];
-            let mut mu = self.mean_value;
-            for (j, kv) in col.iter_mut().enumerate() {
-                let v = sf2 * kind.value(sq_dist(&self.xs[j * d..(j + 1) * d], &s.z));
-                *kv = v;
-                mu += v * self.alpha[j];
-            }
-            mean_out[c] = mu;
-        }
+        });
         linalg::solve_lower_multi(&self.l, &mut kq[..n * cnt], cnt, &mut s.top);
         for (c, out) in var_out.iter_mut().enumerate() {
             let col = &kq[c * n..(c + 1) * n];
@@ -889,22 +933,23 @@ impl GaussianProcess {
         for p in 0..d {
             ws.z[p] = x[p] * il[p];
         }
-        let kind = self.kernel.kind();
         let sf2 = self.kernel.signal_variance();
-        let mut mu = self.mean_value;
-        for j in 0..n {
-            let r2 = sq_dist(&self.xs[j * d..(j + 1) * d], &ws.z);
-            let kv = if need_grad {
-                let (rho, drho) = kind.profile(r2);
-                ws.g[j] = 2.0 * sf2 * drho;
-                sf2 * rho
+        with_kernel!(self.kernel.kind(), K => {
+            if need_grad {
+                let mut mu = self.mean_value;
+                for j in 0..n {
+                    let r2 = sq_dist(&self.xs[j * d..(j + 1) * d], &ws.z);
+                    let (rho, drho) = K::profile_and_derivative(r2);
+                    ws.g[j] = 2.0 * sf2 * drho;
+                    let kv = sf2 * rho;
+                    ws.k[j] = kv;
+                    mu += kv * self.alpha[j];
+                }
+                mu
             } else {
-                sf2 * kind.value(r2)
-            };
-            ws.k[j] = kv;
-            mu += kv * self.alpha[j];
-        }
-        mu
+                cross_kernel::<K>(sf2, &self.xs, d, &ws.z, self.mean_value, &self.alpha, &mut ws.k)
+            }
+        })
     }
 
     /// Predictive mean and latent variance at one point `x` (length d), allocation-free.
@@ -986,11 +1031,10 @@ impl GaussianProcess {
         let n = self.n();
         let d = self.d;
         let z = scale_points(x, self.kernel.inv_lengthscales());
-        let kind = self.kernel.kind();
         let sf2 = self.kernel.signal_variance();
-        let mut row: Vec<f64> = (0..n)
-            .map(|j| sf2 * kind.value(sq_dist(&self.xs[j * d..(j + 1) * d], &z)))
-            .collect();
+        let mut row: Vec<f64> = with_kernel!(self.kernel.kind(), K => (0..n)
+            .map(|j| sf2 * K::profile(sq_dist(&self.xs[j * d..(j + 1) * d], &z)))
+            .collect());
         linalg::solve_lower_vec(&self.l, &mut row);
         let knn = sf2 + self.noise_variance + self.jitter;
         let piv = knn - row.iter().map(|v| v * v).sum::<f64>();

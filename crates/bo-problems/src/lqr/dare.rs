@@ -12,7 +12,7 @@
 use nalgebra::DMatrix;
 
 use super::{check_finite, check_pd, check_psd, check_shape, spectral_radius, symmetrize};
-use crate::{Error, Result};
+use bo_core::{Error, Result};
 
 /// Largest number of doubling steps; 2^64 implied Riccati steps is far beyond any horizon, so
 /// hitting it means there is no stabilizing solution (or the closed loop is marginally stable).

@@ -11,13 +11,13 @@
 //! the published points with a local optimizer and agree with them to the published digits).
 //!
 //! ```
-//! let f = bo_core::testfns::by_name("branin").unwrap();
+//! let f = bo_problems::testfns::by_name("branin").unwrap();
 //! for x in &f.x_opt {
 //!     assert!((f.eval(x) - f.f_opt).abs() < 1e-6);
 //! }
 //! ```
 
-use crate::error::{Error, Result};
+use bo_core::{Error, Result};
 use std::f64::consts::PI;
 
 /// A benchmark objective on a box, with its known global minimum.

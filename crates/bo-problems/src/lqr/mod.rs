@@ -21,7 +21,7 @@
 //!
 //! # Example
 //! ```
-//! use bo_core::lqr::StochasticLqr;
+//! use bo_problems::lqr::StochasticLqr;
 //! let lqr = StochasticLqr::with_defaults();
 //! let theta = lqr.optimal_theta().unwrap();
 //! let f = lqr.evaluate(&theta, 7).unwrap(); // one noisy rollout, log(J / N)
@@ -32,8 +32,8 @@
 use nalgebra::{DMatrix, Schur};
 use rayon::prelude::*;
 
-use crate::rng::Rng;
-use crate::{Error, Result};
+use bo_core::rng::Rng;
+use bo_core::{Error, Result};
 
 mod dare;
 pub use dare::{DareSolution, dare_residual, solve_dare};

@@ -28,6 +28,18 @@
 //! `xi`, more exploratory) are in the GP's output units, like `mu`. Use [`Acquisition::utility`]
 //! for the natural-scale quantities (LCB, EI, PI) when reporting.
 //!
+//! # Components
+//!
+//! Each acquisition is one file with its value, its gradient in x and its natural-scale
+//! utility: [`ucb`] ([`Ucb`], [`GpUcb`]), [`ei`] ([`Ei`]), [`pi`] ([`Pi`]). All implement
+//! [`AcquisitionFunction`], the interface of the acquisition optimizer
+//! ([`crate::acqopt::AcquisitionOptimizer`]): a user-defined acquisition (e.g. one that
+//! also depends on the candidate `x` itself, through a penalty) implements the same trait
+//! and is searched the same way (`crates/bo-core/examples/custom_acquisition.rs`). The enum
+//! [`Acquisition`] is the configuration-level choice among the built-in ones (what
+//! [`parse`] returns and the optimizer's configuration holds); its methods dispatch to the
+//! files with a `match` (static dispatch).
+//!
 //! # The GP-UCB schedule
 //!
 //! With [`Kappa::GpUcb`], `kappa_t = sqrt(nu beta_t)` with
@@ -52,22 +64,13 @@
 //! never overflows; at `t = 1` it is `2 ln(pi^2 / (3 delta)) > 0` for every `delta < 1`.
 //!
 //! **The scale `nu` (default [`DEFAULT_NU`] = 0.1).** `nu = 1` is the theoretical schedule.
-//! Its bound is known to be conservative: Srinivas et al. themselves scale `beta_t` down by a
-//! factor of 5 in their experiments. We measured the effect with our optimizer (10 seeds,
-//! median simple regret at the recommendation; `examples`-style runs of
-//! `bo_core::optimizer` with the default settings otherwise):
-//!
-//! | `nu` | Hartmann-6, 10 + 90 evaluations | Branin, 5 + 45 |
-//! |------|---------------------------------|----------------|
-//! | 1    | 0.35 (7 seeds; none converged)  | 1.1e-3         |
-//! | 0.5  | 0.22                            | 1.8e-4         |
-//! | 0.2  | 3.8e-3                          | 1.7e-4         |
-//! | 0.1  | 5.7e-4                          | 1.5e-4         |
-//!
-//! With `nu = 1` (`kappa` ≈ 7 after 100 evaluations in 6-D) the search keeps sampling the
-//! corners of the box and never refines. So the default is `nu = 0.1`, Brochu et al.'s `nu` in
-//! `kappa = sqrt(nu tau_t)`; the schedule keeps its shape (`kappa` grows like `sqrt(log t)`).
-//! Pass `nu = 1` (Python: `kappa_scale=1`) for the textbook schedule.
+//! Its bound is known to be conservative (Srinivas et al. themselves scale `beta_t` down by a
+//! factor of 5 in their experiments): with `nu = 1`, `kappa` is about 7 after 100 evaluations
+//! in 6-D and the search keeps sampling the corners of the box instead of refining. The
+//! default is Brochu et al.'s `nu` in `kappa = sqrt(nu tau_t)` at 0.1; the schedule keeps its
+//! shape (`kappa` grows like `sqrt(log t)`). Pass `nu = 1` (Python: `kappa_scale=1`) for the
+//! textbook schedule. The measurements behind the default are in `docs/concepts.md` ("The
+//! acquisition") and BENCHMARKS.md (the GP-UCB scale).
 //!
 //! # Vanishing variance
 //!
@@ -98,7 +101,14 @@
 //! # Ok::<(), bo_core::Error>(())
 //! ```
 
-use crate::special::{dlog_norm_cdf, log_h_and_dlog, log_norm_cdf, norm_cdf};
+pub mod ei;
+pub mod pi;
+pub mod ucb;
+
+pub use ei::Ei;
+pub use pi::Pi;
+pub use ucb::{GpUcb, Ucb};
+
 use crate::{Error, Result};
 use std::fmt;
 
@@ -109,7 +119,7 @@ pub const VAR_FLOOR: f64 = 1e-30;
 /// Default confidence parameter `delta` of the GP-UCB schedule (Srinivas et al. 2010; limbo).
 pub const DEFAULT_DELTA: f64 = 0.1;
 
-/// Default scale `nu` of the GP-UCB `beta_t` (module docs): 0.1, measured; Srinivas et al.
+/// Default scale `nu` of the GP-UCB `beta_t`: 0.1 (why: module docs); Srinivas et al.
 /// (2010) use 0.2 in their experiments, 1 is the theoretical schedule.
 pub const DEFAULT_NU: f64 = 0.1;
 
@@ -244,9 +254,11 @@ impl AcqContext {
 }
 
 /// `sigma = sqrt(max(var, VAR_FLOOR))` and the factor `c` with `∂sigma/∂x = c ∂var/∂x`
-/// (`1/(2 sigma)`, or 0 where the floor is active). NaN `var` stays NaN.
+/// (`1/(2 sigma)`, or 0 where the floor is active); NaN `var` gives NaN for both. The
+/// built-in acquisitions use it for the standard deviation (module docs, "Vanishing
+/// variance"); a custom [`AcquisitionFunction`] can use it to get the same behaviour.
 #[inline]
-fn sigma_of(var: f64) -> (f64, f64) {
+pub fn floored_sigma(var: f64) -> (f64, f64) {
     if var > VAR_FLOOR {
         let s = var.sqrt();
         (s, 0.5 / s)
@@ -255,6 +267,18 @@ fn sigma_of(var: f64) -> (f64, f64) {
     } else {
         (VAR_FLOOR.sqrt(), 0.0)
     }
+}
+
+/// Panics unless `dmu`, `dvar` and `grad` have equal lengths (a caller bug, never user input).
+#[inline]
+fn check_grad_lengths(dmu: &[f64], dvar: &[f64], grad: &[f64]) {
+    assert!(
+        dmu.len() == grad.len() && dvar.len() == grad.len(),
+        "acquisition gradient: dmu ({}), dvar ({}) and grad ({}) must have equal lengths",
+        dmu.len(),
+        dvar.len(),
+        grad.len()
+    );
 }
 
 fn check_xi(xi: f64) -> Result<()> {
@@ -477,15 +501,12 @@ impl Acquisition {
     }
 
     /// The acquisition value `alpha` to minimize (module docs), without gradient.
+    #[inline]
     pub fn value(&self, ctx: &AcqContext, mu: f64, var: f64) -> f64 {
-        let (sigma, _) = sigma_of(var);
         match *self {
-            Acquisition::Ucb { kappa } => mu - kappa_value(kappa, ctx) * sigma,
-            Acquisition::Ei { xi } => {
-                let z = (ctx.best - xi - mu) / sigma;
-                -(sigma.ln() + log_h_and_dlog(z).0)
-            }
-            Acquisition::Pi { xi } => -log_norm_cdf((ctx.best - xi - mu) / sigma),
+            Acquisition::Ucb { kappa } => ucb::lcb(kappa_value(kappa, ctx), mu, var),
+            Acquisition::Ei { xi } => ei::neg_log_ei(xi, ctx.best, mu, var),
+            Acquisition::Pi { xi } => pi::neg_log_pi(xi, ctx.best, mu, var),
         }
     }
 
@@ -496,6 +517,7 @@ impl Acquisition {
     ///
     /// # Panics
     /// If the three slices differ in length (a caller bug, never user input).
+    #[inline]
     pub fn value_and_grad(
         &self,
         ctx: &AcqContext,
@@ -505,43 +527,16 @@ impl Acquisition {
         dvar: &[f64],
         grad: &mut [f64],
     ) -> f64 {
-        assert!(
-            dmu.len() == grad.len() && dvar.len() == grad.len(),
-            "acquisition gradient: dmu ({}), dvar ({}) and grad ({}) must have equal lengths",
-            dmu.len(),
-            dvar.len(),
-            grad.len()
-        );
-        let (sigma, c) = sigma_of(var);
+        check_grad_lengths(dmu, dvar, grad);
         match *self {
             Acquisition::Ucb { kappa } => {
-                let k = kappa_value(kappa, ctx);
-                for ((g, &dm), &dv) in grad.iter_mut().zip(dmu).zip(dvar) {
-                    *g = dm - k * c * dv;
-                }
-                mu - k * sigma
+                ucb::lcb_and_grad(kappa_value(kappa, ctx), mu, var, dmu, dvar, grad)
             }
             Acquisition::Ei { xi } => {
-                // alpha = -ln sigma - ln h(z), z = (best - xi - mu)/sigma;
-                // ∂z/∂x = -(dmu + z dsigma)/sigma, d ln h/dz = r = Φ(z)/h(z).
-                let z = (ctx.best - xi - mu) / sigma;
-                let (log_h, r) = log_h_and_dlog(z);
-                let inv_s = 1.0 / sigma;
-                for ((g, &dm), &dv) in grad.iter_mut().zip(dmu).zip(dvar) {
-                    let ds = c * dv;
-                    *g = (-ds + r * (dm + z * ds)) * inv_s;
-                }
-                -(sigma.ln() + log_h)
+                ei::neg_log_ei_and_grad(xi, ctx.best, mu, var, dmu, dvar, grad)
             }
             Acquisition::Pi { xi } => {
-                // alpha = -ln Φ(z); ∂alpha/∂x = λ(z) (dmu + z dsigma)/sigma, λ = φ/Φ.
-                let z = (ctx.best - xi - mu) / sigma;
-                let lam = dlog_norm_cdf(z);
-                let inv_s = 1.0 / sigma;
-                for ((g, &dm), &dv) in grad.iter_mut().zip(dmu).zip(dvar) {
-                    *g = lam * (dm + z * c * dv) * inv_s;
-                }
-                -log_norm_cdf(z)
+                pi::neg_log_pi_and_grad(xi, ctx.best, mu, var, dmu, dvar, grad)
             }
         }
     }
@@ -549,14 +544,10 @@ impl Acquisition {
     /// The natural-scale quantity, for reporting: UCB's lower confidence bound
     /// `mu - kappa sigma`, `EI = sigma h(z)` (may underflow to 0), or `PI = Φ(z)`.
     pub fn utility(&self, ctx: &AcqContext, mu: f64, var: f64) -> f64 {
-        let (sigma, _) = sigma_of(var);
         match *self {
-            Acquisition::Ucb { kappa } => mu - kappa_value(kappa, ctx) * sigma,
-            Acquisition::Ei { xi } => {
-                let z = (ctx.best - xi - mu) / sigma;
-                sigma * log_h_and_dlog(z).0.exp()
-            }
-            Acquisition::Pi { xi } => norm_cdf((ctx.best - xi - mu) / sigma),
+            Acquisition::Ucb { kappa } => ucb::lcb(kappa_value(kappa, ctx), mu, var),
+            Acquisition::Ei { xi } => ei::ei(xi, ctx.best, mu, var),
+            Acquisition::Pi { xi } => pi::pi(xi, ctx.best, mu, var),
         }
     }
 }
@@ -565,7 +556,58 @@ impl Acquisition {
 fn kappa_value(kappa: Kappa, ctx: &AcqContext) -> f64 {
     match kappa {
         Kappa::Fixed(k) => k,
-        Kappa::GpUcb { delta, nu } => (nu * gp_ucb_beta(ctx.t, ctx.d, delta)).sqrt(),
+        Kappa::GpUcb { delta, nu } => GpUcb { delta, nu }.kappa(ctx),
+    }
+}
+
+/// An acquisition function for the acquisition optimizer: a value `alpha(x)` to **minimize**
+/// and its gradient in `x`, given the GP posterior at `x`.
+///
+/// `x` is the candidate (length `d`, in the GP's input coordinates: the unit cube inside the
+/// optimizer), `mu` and `var` the GP's predictive mean and latent variance there (output
+/// units; `var >= 0` up to rounding, see [`floored_sigma`]), `dmu` and `dvar` their
+/// gradients in `x` (length `d`). The built-in acquisitions depend on `x` only through `mu`
+/// and `var`; a custom one may use `x` directly (a penalty, a trust region, a cost model).
+///
+/// `Sync` because the local refinement of the acquisition optimizer may run its starts on
+/// several threads.
+pub trait AcquisitionFunction: Sync {
+    /// `alpha(x)`.
+    fn value(&self, ctx: &AcqContext, x: &[f64], mu: f64, var: f64) -> f64;
+
+    /// `alpha(x)`, with `∂alpha/∂x` written into `grad` (length `d`).
+    #[allow(clippy::too_many_arguments)]
+    fn value_and_grad(
+        &self,
+        ctx: &AcqContext,
+        x: &[f64],
+        mu: f64,
+        var: f64,
+        dmu: &[f64],
+        dvar: &[f64],
+        grad: &mut [f64],
+    ) -> f64;
+}
+
+/// The enum dispatches to the per-acquisition files; `x` is not used.
+impl AcquisitionFunction for Acquisition {
+    #[inline]
+    fn value(&self, ctx: &AcqContext, _x: &[f64], mu: f64, var: f64) -> f64 {
+        Acquisition::value(self, ctx, mu, var)
+    }
+
+    #[inline]
+    fn value_and_grad(
+        &self,
+        ctx: &AcqContext,
+        _x: &[f64],
+        mu: f64,
+        var: f64,
+        dmu: &[f64],
+        dvar: &[f64],
+        grad: &mut [f64],
+    ) -> f64 {
+        Acquisition::value_and_grad(self, ctx, mu, var, dmu, dvar, grad)
     }
 }
 

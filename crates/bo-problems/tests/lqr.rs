@@ -1,10 +1,10 @@
-//! Tests of `bo_core::lqr` against independent oracles: the finite-horizon Riccati recursion,
+//! Tests of `bo_problems::lqr` against independent oracles: the finite-horizon Riccati recursion,
 //! brute-force covariance sums from explicit matrix powers, a naive (unscaled) reimplementation
 //! of the rollout, and closed-form scalar cases.
 
 use bo_core::Error;
-use bo_core::lqr::{LqrConfig, NormalStream, StochasticLqr, dare_residual, solve_dare};
 use bo_core::rng::Rng;
+use bo_problems::lqr::{LqrConfig, NormalStream, StochasticLqr, dare_residual, solve_dare};
 use nalgebra::DMatrix;
 
 fn random_matrix(rng: &mut Rng, rows: usize, cols: usize) -> DMatrix<f64> {

@@ -1,7 +1,7 @@
 //! Speed of the stochastic LQR benchmark: one rollout of N = 1000 (target: tens of
 //! microseconds), the exact expectation, the DARE, and a parallel batch.
 
-use bo_core::lqr::{LqrConfig, StochasticLqr, solve_dare};
+use bo_problems::lqr::{LqrConfig, StochasticLqr, solve_dare};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 use std::hint::black_box;
