@@ -24,9 +24,9 @@ Methods (``METHODS``):
   ``gaitbo fox --strategy`` (refused while ``run_bo`` has no such argument);
 * the libraries of ``peer_libs`` through their ask/tell adapters, objective ``y`` = eq. 13:
   ``random``, ``gaitbo`` (``BayesOpt`` defaults), ``optuna-tpe``, ``optuna-gp``, ``ax``, and
-  with the suffix ``-falls`` the same library told every fall as an infeasible trial
+  with the suffix ``-falls`` the same library told every trial's falls: as an infeasible trial
   (Optuna's ``constraints_func``, Ax's outcome constraint; random search then recommends its
-  best gait without a fall).
+  best gait without a fall), or for gaitbo as ``BayesOpt.tell(..., falls=(k, 3))``.
 
 Results are appended, one JSON line per (method, seed), to ``<out>/<method>.jsonl``; a
 (method, seed) already in the file (same protocol) is skipped, so an interrupted campaign
@@ -134,7 +134,7 @@ def _run_peer(method: str, seed: int, evals: int, n_init: int) -> tuple[np.ndarr
         y = fe.criterion_value(det, "speed")
         if y is None:  # a non-finite speed: the simulator failed; no library can take it
             raise RuntimeError(f"{method} seed {seed} trial {k + 1}: non-finite speed at {x}")
-        ad.tell(x, y, feasible=det["falls"] == 0)
+        ad.tell(x, y, falls=(int(det["falls"]), len(det["runs"])))
         trials.append(
             (
                 float(det["mean_velocity"]),

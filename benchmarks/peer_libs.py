@@ -3,8 +3,9 @@
 ``make(lib, bounds, seed, n_init, constraints=False)`` returns an :class:`Adapter`:
 
 * ``ask() -> x``: the next point, shape (d,), inside ``bounds``;
-* ``tell(x, y, feasible=None)``: the value ``y`` (minimized) measured at the point just asked,
-  and, with ``constraints=True``, whether the trial was feasible (for a robot: it did not fall);
+* ``tell(x, y, feasible=None, falls=None)``: the value ``y`` (minimized) measured at the point
+  just asked, and, with ``constraints=True``, whether the trial was feasible (for a robot: it
+  did not fall), or ``falls=(k, m)``: k of the trial's m runs fell (feasible if k = 0);
 * ``recommend() -> x``: the point the library would hand its user now.
 
 Every adapter starts from the same ``n_init`` uniform random points (:func:`initial_design`,
@@ -32,9 +33,10 @@ bayes_opt     ``bayes_opt.BayesianOptimization(f=None, ...)``, ``suggest()``    
 With ``constraints=True`` a trial told ``feasible=False`` is an infeasible trial for the
 library: Optuna gets a ``constraints_func`` returning 1.0 for it and 0.0 otherwise (Optuna's
 convention: > 0 is violated), Ax an outcome constraint ``infeasible <= 0.5`` on a metric that
-is 1.0 for it and 0.0 otherwise, random search recommends the best feasible point seen. Its
-``y`` is still told as measured. The libraries in ``CONSTRAINED`` accept the flag; the others
-raise ``ValueError``.
+is 1.0 for it and 0.0 otherwise, random search recommends the best feasible point seen, gaitbo
+gets ``BayesOpt.tell(..., falls=(k, m))`` (``(1, 1)`` or ``(0, 1)`` when only ``feasible`` is
+known), for whatever its settings do with falls. Its ``y`` is still told as measured. The
+libraries in ``CONSTRAINED`` accept the flag; the others raise ``ValueError``.
 
 Only numpy and, for ``gaitbo``, gaitbo itself are imported up front; each peer is imported when
 its adapter is made, and a missing one raises :class:`MissingPeer` naming the package and the
@@ -66,7 +68,7 @@ __all__ = [
 LIBRARIES = ("random", "gaitbo", "optuna-tpe", "optuna-gp", "ax", "egobox", "skopt", "bayes_opt")
 """Every library :func:`make` knows, in the order the reports list them."""
 
-CONSTRAINED = frozenset({"random", "optuna-tpe", "optuna-gp", "ax"})
+CONSTRAINED = frozenset({"random", "gaitbo", "optuna-tpe", "optuna-gp", "ax"})
 """Libraries whose adapter accepts ``constraints=True``."""
 
 PACKAGES: dict[str, tuple[str, ...]] = {
@@ -177,9 +179,16 @@ class Adapter:
         self._pending = x
         return x.copy()
 
-    def tell(self, x: Any, y: float, feasible: bool | None = None) -> None:
-        """Report ``y`` (to minimize) at the point just asked; ``feasible`` is required with
-        ``constraints=True`` and ignored otherwise."""
+    def tell(
+        self,
+        x: Any,
+        y: float,
+        feasible: bool | None = None,
+        falls: tuple[int, int] | None = None,
+    ) -> None:
+        """Report ``y`` (to minimize) at the point just asked. With ``constraints=True``
+        ``feasible`` or ``falls=(k, m)`` (k of m runs fell; feasible means k = 0) is required;
+        without, both are ignored."""
         x = np.asarray(x, dtype=float).reshape(-1)
         if self._pending is None:
             raise ValueError("tell: nothing was asked")
@@ -188,15 +197,26 @@ class Adapter:
         y = float(y)
         if not math.isfinite(y):
             raise ValueError(f"tell: y must be finite, got {y}")
+        if falls is not None:
+            try:
+                k, m = (int(v) for v in falls)
+            except (TypeError, ValueError):
+                raise ValueError(f"tell: falls must be (k, m), got {falls!r}") from None
+            if not 0 <= k <= m or m < 1:
+                raise ValueError(f"tell: falls needs 0 <= k <= m and m >= 1, got {falls!r}")
+            if feasible is not None and bool(feasible) != (k == 0):
+                raise ValueError(f"tell: feasible={feasible} contradicts falls={falls!r}")
+            falls, feasible = (k, m), k == 0
         if self.constraints:
             if feasible is None:
-                raise ValueError("tell: feasible must be given with constraints=True")
+                raise ValueError("tell: feasible or falls must be given with constraints=True")
             ok = bool(feasible)
+            falls = falls if falls is not None else (0 if ok else 1, 1)
         else:
-            ok = True
+            ok, falls = True, None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._tell(self._pending, y, ok)
+            self._tell(self._pending, y, ok, falls)
         self.X.append(self._pending)
         self.y.append(y)
         self.feasible.append(ok)
@@ -222,7 +242,7 @@ class Adapter:
     def _ask(self, x0: np.ndarray | None) -> np.ndarray:
         raise NotImplementedError
 
-    def _tell(self, x: np.ndarray, y: float, feasible: bool) -> None:
+    def _tell(self, x: np.ndarray, y: float, feasible: bool, falls: tuple[int, int] | None) -> None:
         raise NotImplementedError
 
     def _recommend(self) -> np.ndarray:
@@ -241,7 +261,7 @@ class _Random(Adapter):
             return x0
         return self._rng.uniform(self.bounds[:, 0], self.bounds[:, 1])
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         pass
 
     def _recommend(self):
@@ -265,11 +285,11 @@ class _Gaitbo(Adapter):
         self._trial = self._opt.ask()
         return np.asarray(self._trial, dtype=float)
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         if self._trial is not None:
-            self._opt.tell(id=self._trial.id, y=y)
+            self._opt.tell(id=self._trial.id, y=y, falls=falls)
         else:
-            self._opt.tell(x, y)
+            self._opt.tell(x, y, falls=falls)
         self._trial = None
 
     def _recommend(self):
@@ -317,7 +337,7 @@ class _Optuna(Adapter):
         self._trial = self._study.ask(self._dists)
         return np.array([self._trial.params[n] for n in self._names])
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         if self.constraints:
             self._trial.set_user_attr(self._CONSTRAINT, 0.0 if feasible else 1.0)
         self._study.tell(self._trial, y)
@@ -375,7 +395,7 @@ class _Ax(Adapter):
         ((self._index, params),) = self._client.get_next_trials(max_trials=1).items()
         return np.array([params[n] for n in self._names], dtype=float)
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         data = {"objective": y}
         if self.constraints:
             data["infeasible"] = 0.0 if feasible else 1.0
@@ -406,7 +426,7 @@ class _Egobox(Adapter):
         Y = np.array(self.y)[:, None]
         return np.asarray(self._egor.suggest(X, Y))[0]
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         pass  # egobox refits on the whole data at every suggest
 
     def _recommend(self):
@@ -432,7 +452,7 @@ class _Skopt(Adapter):
     def _ask(self, x0):
         return x0 if x0 is not None else np.asarray(self._opt.ask(), dtype=float)
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         self._result = self._opt.tell([float(v) for v in x], y)
 
     def _recommend(self):
@@ -461,7 +481,7 @@ class _BayesOpt(Adapter):
         s = self._opt.suggest()
         return np.array([s[k] for k in self._keys], dtype=float)
 
-    def _tell(self, x, y, feasible):
+    def _tell(self, x, y, feasible, falls):
         self._opt.register(params=dict(zip(self._keys, map(float, x))), target=-y)
 
     def _recommend(self):

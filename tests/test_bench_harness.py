@@ -75,11 +75,21 @@ def test_random_search_with_constraints_recommends_the_best_feasible_point():
     assert min(ad.y) < _quad(x_rec)  # a better, infeasible point was seen
 
 
+def test_gaitbo_told_falls_records_them():
+    ad = peer_libs.make("gaitbo", BOUNDS, seed=0, n_init=2, constraints=True)
+    for k in range(4):
+        x = ad.ask()
+        ad.tell(x, _quad(x), falls=(k % 2, 3))
+    assert ad.feasible == [True, False, True, False]
+    assert [t["falls"] for t in ad._opt.trials()] == [(0, 3), (1, 3), (0, 3), (1, 3)]
+    assert ad.recommend().shape == (2,)
+
+
 def test_adapter_misuse_is_refused_with_the_argument_named():
     with pytest.raises(ValueError, match="lib: unknown library 'nope'"):
         peer_libs.make("nope", BOUNDS, 0, 2)
-    with pytest.raises(ValueError, match="constraints: library 'gaitbo'"):
-        peer_libs.make("gaitbo", BOUNDS, 0, 2, constraints=True)
+    with pytest.raises(ValueError, match="constraints: library 'egobox'"):
+        peer_libs.make("egobox", BOUNDS, 0, 2, constraints=True)
     with pytest.raises(ValueError, match="bounds"):
         peer_libs.make("random", [[1.0, 0.0]], 0, 2)
     with pytest.raises(ValueError, match="n_init"):
@@ -94,8 +104,14 @@ def test_adapter_misuse_is_refused_with_the_argument_named():
         ad.ask()
     with pytest.raises(ValueError, match="is not the point asked"):
         ad.tell(x + 0.1, 1.0, feasible=True)
-    with pytest.raises(ValueError, match="feasible must be given"):
+    with pytest.raises(ValueError, match="feasible or falls must be given"):
         ad.tell(x, 1.0)
+    with pytest.raises(ValueError, match="falls needs 0 <= k <= m"):
+        ad.tell(x, 1.0, falls=(4, 3))
+    with pytest.raises(ValueError, match="falls must be"):
+        ad.tell(x, 1.0, falls=3)
+    with pytest.raises(ValueError, match="contradicts"):
+        ad.tell(x, 1.0, feasible=True, falls=(1, 3))
     with pytest.raises(ValueError, match="y must be finite"):
         ad.tell(x, math.nan, feasible=True)
     ad.tell(x, 1.0, feasible=False)
