@@ -9,19 +9,22 @@
 //! regression (`bo_core::gp`, SE-ARD, MAP, standardized targets) on a survival margin, the mean
 //! over a gait's runs of `log T` with `T` the fall time (12 s, censored, for a run that walks),
 //! turned into a per-run fall probability `Φ((log 12 − δ − μ) / √(σ² + runs · s_w²))` with the one
-//! offset `δ ≥ 0` that maximizes the training counts' binomial likelihood.
+//! offset `δ ≥ 0` that maximizes the training counts' binomial likelihood; and the censored
+//! log-time GP of `bo_core::gp::fall_time` (Laplace, MAP, the fall times and the walked runs
+//! as censored observations), asked for `P(a 12-s run falls)`.
 //!
 //! `cargo run --release -p fox-sim --example fall_model_check -- [n_train] [n_test] [runs] [seed] [radius]`
 //! (defaults 100, 400, 3, 0, 0). `radius = 0` draws gaits uniformly in the whole box;
 //! `radius = r` in percent draws them uniformly within ±r % of each parameter's range around
 //! `HAND_TUNED` (clipped to the box), the neighbourhood a safe start explores. Simulating the
-//! 1,500 default episodes took 40 s on two cores for the whole box and 100 s around
-//! `HAND_TUNED` (more gaits walk the full 12 s there); fitting takes about a second per model.
+//! 1,500 default episodes took 40-60 s on two shared cores for the whole box and 80-100 s
+//! around `HAND_TUNED` (more gaits walk the full 12 s there); each fit takes about a second.
 use std::time::Instant;
 
 use bo_core::gp::classifier::{
     BiasMode, ClassifierFitOptions, ClassifierHyperparameters, GpClassifier, Link,
 };
+use bo_core::gp::fall_time::{FallTimeFitOptions, FallTimeHyperparameters, GpFallTime};
 use bo_core::gp::{FitOptions, GaussianProcess, Hyperparameters, MeanFunction};
 use bo_core::kernel::KernelKind;
 use bo_core::rng::Rng;
@@ -230,6 +233,36 @@ fn main() {
     println!(
         "{:<34} {ll:>10.4} {br:>8.4} {:>8}  {desc}",
         "(d) GP regression on log T", "-"
+    );
+
+    let init = FallTimeHyperparameters::isotropic(8, 0.5, 1.0, 0.0, 0.5);
+    let t = Instant::now();
+    let (ft, _) = GpFallTime::fit(
+        KernelKind::SeArd,
+        &init,
+        &train.unit,
+        &train.fall_times,
+        config.duration,
+        &FallTimeFitOptions::default(),
+    )
+    .expect("the fall-time model fits");
+    let fit_s = t.elapsed().as_secs_f64();
+    let p: Vec<f64> = ft
+        .predict(&test.unit, config.duration)
+        .expect("finite held-out points")
+        .iter()
+        .map(|q| q.prob)
+        .collect();
+    let (ll, br) = score(&p, &test);
+    let h = ft.hyperparameters();
+    let ls: Vec<String> = h.lengthscales.iter().map(|l| format!("{l:.2}")).collect();
+    println!(
+        "{:<34} {ll:>10.4} {br:>8.4} {fit_s:>8.2}  l = [{}], s_f^2 = {:.2}, b = {:.2}, s = {:.2}",
+        "(e) censored log-time GP",
+        ls.join(" "),
+        h.signal_variance,
+        h.mean,
+        h.noise_std
     );
 }
 

@@ -70,6 +70,17 @@
 //! the empirical base rate `p̂ = (Σ k_i + ½) / (Σ m_i + 1)` so that far from the data (where the
 //! latent reverts to `N(b, s_f²)`) `P(event | x) = p̂` exactly.
 //!
+//! # Which model (measured)
+//! `crates/fox-sim/examples/fall_model_check.rs` fits the models on 100 Fox gaits x 3 runs
+//! and scores them on 400 held-out gaits x 3 runs (per-run log-loss, 3 seeds each). Near
+//! `HAND_TUNED` (±15 % of each range, about 80 % of runs fall) the logit and probit
+//! classifiers cut the base rate's log-loss from 0.471 to 0.351 and 0.349 on every seed, ahead
+//! of a GP on the log fall time ([`super::fall_time`], 0.382). Uniform in the whole box (93 %
+//! fall) nothing beats the base rate reliably (logit 0.255, base rate 0.254), and the probit's
+//! thin Gaussian tails cost it (0.280): hence the logit link by default. A bias tied to the
+//! base rate was slightly better in the box (0.249) and slightly worse near `HAND_TUNED`
+//! (0.357) than a learned one, so the bias is learned by default.
+//!
 //! # Units and shapes
 //! Inputs are **row-major**: `n` points in `d` dimensions are `n·d` values, point `i` at
 //! `[i·d, (i+1)·d)`, in the units of the length-scales (the defaults are for the unit cube; the
@@ -225,7 +236,8 @@ impl Link {
                 }
             }
             Link::Probit => {
-                // r(z) = φ(z)/Φ(z) and its derivatives r' = −r (z + r), r'' = −r' (z + r) − r (1 + r').
+                // r(z) = φ(z)/Φ(z) and its derivatives r' = −r (z + r),
+                // r'' = −r' (z + r) − r (1 + r').
                 let (rp, rp1, rp2) = inv_mills_derivs(f);
                 let (rn, rn1, rn2) = inv_mills_derivs(-f);
                 let mut lp = 0.0;
@@ -248,11 +260,47 @@ impl Link {
 
 /// Per-point log likelihood and its derivatives in the latent value.
 #[derive(Debug, Clone, Copy)]
-struct LikDerivs {
-    lp: f64,
-    d1: f64,
-    w: f64,
-    d3: f64,
+pub(super) struct LikDerivs {
+    /// `log p(y_i | f_i)` without the f-independent terms of [`PointLikelihood::constant`].
+    pub(super) lp: f64,
+    /// `∂ lp / ∂f`.
+    pub(super) d1: f64,
+    /// `W = −∂² lp / ∂f²`, `≥ 0` (log-concave likelihoods only).
+    pub(super) w: f64,
+    /// `∂³ lp / ∂f³`.
+    pub(super) d3: f64,
+}
+
+/// A log-concave likelihood that factorizes over the training points,
+/// `log p(y | f) = Σ_i lp_i(f_i) + constant`: what the Laplace engine needs of a model.
+pub(super) trait PointLikelihood {
+    /// `lp_i` and its derivatives at `f`.
+    fn derivs(&self, i: usize, f: f64) -> LikDerivs;
+    /// The f-independent part of `log p(y | f)` (nats).
+    fn constant(&self) -> f64;
+}
+
+/// Binomial counts with a link: `k_i` events of `m_i` trials.
+struct Binomial<'a> {
+    link: Link,
+    falls: &'a [u32],
+    runs: &'a [u32],
+}
+
+impl PointLikelihood for Binomial<'_> {
+    #[inline]
+    fn derivs(&self, i: usize, f: f64) -> LikDerivs {
+        self.link
+            .derivatives(self.falls[i] as f64, self.runs[i] as f64, f)
+    }
+
+    fn constant(&self) -> f64 {
+        self.falls
+            .iter()
+            .zip(self.runs)
+            .map(|(&k, &m)| log_binomial(m, k))
+            .sum()
+    }
 }
 
 /// `(σ(f), 1 − σ(f))`, each to full relative precision.
@@ -520,10 +568,10 @@ pub enum BiasMode {
     /// Held at the given value (latent units), e.g. `Fixed(0.0)` for the zero-mean classifier
     /// of GPML and scikit-learn.
     Fixed(f64),
-    /// Tied to the empirical base rate `p̂ = (Σ k_i + ½) / (Σ m_i + 1)`: `b = g⁻¹(p̂) √(1 + c² s_f²)`
-    /// (`g⁻¹` the logit or `Φ⁻¹`, `c² = π/8` for the logit and 1 for the probit), so that the
-    /// prior predictive probability, the model's answer far from all data, is `p̂` for every
-    /// `s_f²`.
+    /// Tied to the empirical base rate `p̂ = (Σ k_i + ½) / (Σ m_i + 1)`:
+    /// `b = g⁻¹(p̂) √(1 + c² s_f²)` (`g⁻¹` the logit or `Φ⁻¹`, `c² = π/8` for the logit and 1
+    /// for the probit), so that the prior predictive probability, the model's answer far from
+    /// all data, is `p̂` for every `s_f²`.
     BaseRate,
 }
 
@@ -624,7 +672,7 @@ pub struct ClassifierWorkspace {
 }
 
 impl ClassifierWorkspace {
-    fn ensure(&mut self, n: usize, d: usize) {
+    pub(super) fn ensure(&mut self, n: usize, d: usize) {
         if self.k.len() != n {
             self.k.resize(n, 0.0);
         }
@@ -644,7 +692,7 @@ struct Data<'a> {
 }
 
 /// `y = K x` for the symmetric `k` (n × n, both triangles stored). Allocation-free.
-fn symv(k: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
+pub(super) fn symv(k: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     let n = k.nrows();
     y.iter_mut().for_each(|v| *v = 0.0);
     let s = k.as_slice();
@@ -659,7 +707,7 @@ fn symv(k: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
 
 /// One Laplace approximation at fixed hyperparameters: `K`, the mode and the factor of `B`.
 #[derive(Debug, Clone)]
-struct Laplace {
+pub(super) struct Laplace {
     /// `K_f + jitter I`, n × n, both triangles.
     k: DMatrix<f64>,
     /// Lower Cholesky factor of `B = I + W^½ K W^½` at the mode.
@@ -691,7 +739,7 @@ struct Laplace {
 }
 
 impl Laplace {
-    fn new(n: usize) -> Self {
+    pub(super) fn new(n: usize) -> Self {
         Laplace {
             k: DMatrix::zeros(n, n),
             l: DMatrix::zeros(n, n),
@@ -712,31 +760,59 @@ impl Laplace {
         }
     }
 
-    fn n(&self) -> usize {
+    pub(super) fn n(&self) -> usize {
         self.a.len()
     }
 
-    /// Fill `K` from the kernel and find the mode, with the jitter ladder.
-    fn compute(&mut self, kernel: &Kernel, link: Link, bias: f64, data: Data<'_>) -> Result<()> {
+    /// `K` (n × n, both triangles, jitter on the diagonal).
+    pub(super) fn kernel_matrix(&self) -> &DMatrix<f64> {
+        &self.k
+    }
+
+    /// The mode `f̂` (length n).
+    pub(super) fn mode(&self) -> &[f64] {
+        &self.f
+    }
+
+    /// The jitter on the diagonal of `K`.
+    pub(super) fn jitter_used(&self) -> f64 {
+        self.jitter
+    }
+
+    /// Start the next mode search from `other`'s mode (same number of points).
+    pub(super) fn warm_start_from(&mut self, other: &Laplace) {
+        self.a.copy_from_slice(&other.a);
+        self.warm = true;
+    }
+
+    /// Fill `K` from the kernel on the row-major n × d inputs `x` and find the mode, with the
+    /// jitter ladder.
+    pub(super) fn compute<L: PointLikelihood>(
+        &mut self,
+        kernel: &Kernel,
+        lik: &L,
+        bias: f64,
+        x: &[f64],
+    ) -> Result<()> {
         let n = self.n();
-        let d = data.d;
+        let d = kernel.dim();
         {
             let s = self.k.as_mut_slice();
             for j in 0..n {
-                let xj = &data.x[j * d..(j + 1) * d];
+                let xj = &x[j * d..(j + 1) * d];
                 for i in j + 1..n {
-                    let v = kernel.eval(&data.x[i * d..(i + 1) * d], xj);
+                    let v = kernel.eval(&x[i * d..(i + 1) * d], xj);
                     s[j * n + i] = v;
                     s[i * n + j] = v;
                 }
             }
         }
-        self.mode_with_ladder(kernel.signal_variance(), link, bias, data)
+        self.mode_with_ladder(kernel.signal_variance(), lik, bias)
     }
 
     /// Find the mode for the off-diagonal `K` already in place and diagonal `sf2 + jitter`,
     /// escalating the jitter while `B` cannot be factorized.
-    fn mode_with_ladder(&mut self, sf2: f64, link: Link, bias: f64, data: Data<'_>) -> Result<()> {
+    fn mode_with_ladder<L: PointLikelihood>(&mut self, sf2: f64, lik: &L, bias: f64) -> Result<()> {
         let n = self.n();
         let max = JITTER_MAX * sf2;
         let mut jitter = 0.0;
@@ -745,7 +821,7 @@ impl Laplace {
                 self.k[(i, i)] = sf2 + jitter;
             }
             self.jitter = jitter;
-            match self.newton(link, bias, data) {
+            match self.newton(lik, bias) {
                 Err(Error::NotPositiveDefinite { .. }) => {
                     self.warm = false;
                     if jitter >= max {
@@ -762,19 +838,19 @@ impl Laplace {
         }
     }
 
-    /// `Σ_i log p(k_i | f_i)` (without binomial coefficients) at `f`.
-    fn loglik(link: Link, data: Data<'_>, f: &[f64]) -> f64 {
+    /// `Σ_i lp_i(f_i)` (without the constant) at `f`.
+    fn loglik<L: PointLikelihood>(lik: &L, f: &[f64]) -> f64 {
         f.iter()
-            .zip(data.falls.iter().zip(data.runs))
-            .map(|(&fi, (&k, &m))| link.derivatives(k as f64, m as f64, fi).lp)
+            .enumerate()
+            .map(|(i, &fi)| lik.derivs(i, fi).lp)
             .sum()
     }
 
-    /// Derivatives at `self.f` into `d1`, `w`, `sw`, `d3`; returns `Σ log p`.
-    fn derivs_at_mode(&mut self, link: Link, data: Data<'_>) -> f64 {
+    /// Derivatives at `self.f` into `d1`, `w`, `sw`, `d3`; returns `Σ lp_i`.
+    fn derivs_at_mode<L: PointLikelihood>(&mut self, lik: &L) -> f64 {
         let mut lp = 0.0;
         for i in 0..self.n() {
-            let r = link.derivatives(data.falls[i] as f64, data.runs[i] as f64, self.f[i]);
+            let r = lik.derivs(i, self.f[i]);
             lp += r.lp;
             self.d1[i] = r.d1;
             self.w[i] = r.w;
@@ -813,17 +889,12 @@ impl Laplace {
 
     /// Damped Newton iteration for the mode (GPML Alg. 3.1 with a mean `bias`), then the
     /// derivatives and the factor of `B` at the mode.
-    fn newton(&mut self, link: Link, bias: f64, data: Data<'_>) -> Result<()> {
+    fn newton<L: PointLikelihood>(&mut self, lik: &L, bias: f64) -> Result<()> {
         let n = self.n();
-        let lnc: f64 = data
-            .falls
-            .iter()
-            .zip(data.runs)
-            .map(|(&k, &m)| log_binomial(m, k))
-            .sum();
+        let lnc = lik.constant();
         // Start: the previous mode's `a` if it beats a = 0 under the new K (GPML's rule).
         self.f.iter_mut().for_each(|v| *v = bias);
-        let psi0 = Self::loglik(link, data, &self.f);
+        let psi0 = Self::loglik(lik, &self.f);
         let mut psi = psi0;
         if self.warm {
             // t1 ← f = b + K a under the new K.
@@ -835,7 +906,7 @@ impl Laplace {
                 .zip(&self.t1)
                 .map(|(a, f)| a * (f - bias))
                 .sum();
-            let psi_w = Self::loglik(link, data, &self.t1) - 0.5 * quad;
+            let psi_w = Self::loglik(lik, &self.t1) - 0.5 * quad;
             if psi_w > psi0 {
                 self.f.copy_from_slice(&self.t1);
                 psi = psi_w;
@@ -854,7 +925,7 @@ impl Laplace {
         let mut iters = 0;
         while iters < MAX_NEWTON {
             iters += 1;
-            self.derivs_at_mode(link, data);
+            self.derivs_at_mode(lik);
             self.factor_b()?;
             // a_new = bb − W^½ B⁻¹ W^½ K bb,  bb = W (f − b) + ∇ log p.
             for i in 0..n {
@@ -897,7 +968,7 @@ impl Laplace {
                     .zip(&self.t2)
                     .map(|(a, f)| a * (f - bias))
                     .sum();
-                let psi_t = Self::loglik(link, data, &self.t2) - 0.5 * quad;
+                let psi_t = Self::loglik(lik, &self.t2) - 0.5 * quad;
                 if psi_t >= psi - slack {
                     accepted = Some(psi_t);
                     break;
@@ -915,7 +986,7 @@ impl Laplace {
             }
         }
         self.iters = iters;
-        let lp = self.derivs_at_mode(link, data);
+        let lp = self.derivs_at_mode(lik);
         self.factor_b()?;
         let quad: f64 = self
             .a
@@ -934,15 +1005,92 @@ impl Laplace {
     }
 
     /// The approximate log marginal likelihood `Ψ(f̂) − Σ log L_ii`.
-    fn lml(&self) -> f64 {
+    pub(super) fn lml(&self) -> f64 {
         let half_logdet: f64 = (0..self.n()).map(|i| self.l[(i, i)].ln()).sum();
         self.psi - half_logdet
+    }
+
+    /// Latent mean `μ = b + k_*ᵀ a` and variance `V = s_f² − ‖L⁻¹ W^½ k_*‖²` (clipped into
+    /// `[0, s_f²]`) at `x` (length d), for training inputs `x_train` (row-major n × d).
+    /// Allocation-free once `ws` has the size. Panics if `x.len() != d`.
+    pub(super) fn latent(
+        &self,
+        kernel: &Kernel,
+        x_train: &[f64],
+        bias: f64,
+        x: &[f64],
+        ws: &mut ClassifierWorkspace,
+    ) -> (f64, f64) {
+        let (n, d) = (self.n(), kernel.dim());
+        assert_eq!(x.len(), d, "query point has the wrong dimension");
+        ws.ensure(n, d);
+        let mut mu = bias;
+        for j in 0..n {
+            let kv = kernel.eval(x, &x_train[j * d..(j + 1) * d]);
+            mu += kv * self.a[j];
+            ws.k[j] = kv * self.sw[j];
+        }
+        linalg::solve_lower_vec(&self.l, &mut ws.k);
+        let sf2 = kernel.signal_variance();
+        (mu, (sf2 - linalg::dot(&ws.k, &ws.k)).clamp(0.0, sf2))
+    }
+
+    /// [`Laplace::latent`] with `∂μ/∂x` into `dmu` and `∂V/∂x` into `dvar` (length d each):
+    /// `∂μ/∂x = Σ_j a_j ∂k(x, x_j)/∂x`, `∂V/∂x = −2 Σ_j β_j ∂k(x, x_j)/∂x` with
+    /// `β = W^½ B⁻¹ W^½ k_*` (0 where `V` is clipped at 0). Panics on wrong lengths.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn latent_with_grad(
+        &self,
+        kernel: &Kernel,
+        x_train: &[f64],
+        bias: f64,
+        x: &[f64],
+        ws: &mut ClassifierWorkspace,
+        dmu: &mut [f64],
+        dvar: &mut [f64],
+    ) -> (f64, f64) {
+        let (n, d) = (self.n(), kernel.dim());
+        assert_eq!(x.len(), d, "query point has the wrong dimension");
+        assert!(
+            dmu.len() == d && dvar.len() == d,
+            "gradient buffers have the wrong length"
+        );
+        ws.ensure(n, d);
+        let mut mu = bias;
+        dmu.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..n {
+            let g = &mut ws.dk[j * d..(j + 1) * d];
+            let kv = kernel.eval_grad_a(x, &x_train[j * d..(j + 1) * d], g);
+            let aj = self.a[j];
+            mu += kv * aj;
+            for (o, gp) in dmu.iter_mut().zip(g.iter()) {
+                *o += aj * gp;
+            }
+            ws.k[j] = kv * self.sw[j];
+        }
+        linalg::solve_lower_vec(&self.l, &mut ws.k);
+        let sf2 = kernel.signal_variance();
+        let raw = sf2 - linalg::dot(&ws.k, &ws.k);
+        dvar.iter_mut().for_each(|v| *v = 0.0);
+        if raw > 0.0 {
+            linalg::solve_lower_t_vec_fast(&self.l, &mut ws.k);
+            for j in 0..n {
+                let beta = self.sw[j] * ws.k[j];
+                if beta != 0.0 {
+                    let g = &ws.dk[j * d..(j + 1) * d];
+                    for (o, gp) in dvar.iter_mut().zip(g) {
+                        *o -= 2.0 * beta * gp;
+                    }
+                }
+            }
+        }
+        (mu, raw.clamp(0.0, sf2))
     }
 }
 
 /// Buffers of the LML gradient (GPML Alg. 5.1).
 #[derive(Debug, Clone)]
-struct GradScratch {
+pub(super) struct GradScratch {
     linv: DMatrix<f64>,
     /// `Z = W^½ B⁻¹ W^½ = (K + W⁻¹)⁻¹`.
     z: DMatrix<f64>,
@@ -951,11 +1099,14 @@ struct GradScratch {
     dk: Vec<f64>,
     s2: Vec<f64>,
     ks2: Vec<f64>,
-    r: Vec<f64>,
+    /// `r = s₂ − Z K s₂`: `s₂ᵀ (I + K W)⁻¹ v = rᵀ v` for any `v` (the implicit term).
+    pub(super) r: Vec<f64>,
+    /// `diag((K⁻¹ + W)⁻¹)`: the Laplace posterior variances at the training points.
+    pub(super) post_var: Vec<f64>,
 }
 
 impl GradScratch {
-    fn new(n: usize, d: usize) -> Self {
+    pub(super) fn new(n: usize, d: usize) -> Self {
         GradScratch {
             linv: DMatrix::zeros(n, n),
             z: DMatrix::zeros(n, n),
@@ -964,14 +1115,22 @@ impl GradScratch {
             s2: vec![0.0; n],
             ks2: vec![0.0; n],
             r: vec![0.0; n],
+            post_var: vec![0.0; n],
         }
     }
 
     /// Gradient of the approximate LML in θ = `[log l, log s_f², b]`, written to `grad`
-    /// (length d + 2), for the mode in `lap`.
-    fn lml_gradient(&mut self, lap: &Laplace, kernel: &Kernel, data: Data<'_>, grad: &mut [f64]) {
+    /// (length d + 2), for the mode in `lap` on the row-major n × d inputs `x`. Leaves `r` and
+    /// `post_var` for the gradient in a likelihood's own parameters.
+    pub(super) fn lml_gradient(
+        &mut self,
+        lap: &Laplace,
+        kernel: &Kernel,
+        x: &[f64],
+        grad: &mut [f64],
+    ) {
         let n = lap.n();
-        let d = data.d;
+        let d = kernel.dim();
         linalg::inverse_from_cholesky(&lap.l, &mut self.linv, &mut self.z);
         {
             let zs = self.z.as_mut_slice();
@@ -997,6 +1156,7 @@ impl GradScratch {
         for i in 0..n {
             let col = &cs[i * n..(i + 1) * n];
             let post_var = lap.k[(i, i)] - linalg::dot(col, col);
+            self.post_var[i] = post_var;
             // s₂ = ∂ log q / ∂f̂ = −½ diag((K⁻¹ + W)⁻¹) ∂W/∂f̂ = ½ diag(…) ∂³ log p (the
             // sign GPML's code and scikit-learn use; W is minus the second derivative).
             self.s2[i] = 0.5 * post_var * lap.d3[i];
@@ -1011,7 +1171,7 @@ impl GradScratch {
         let zs = self.z.as_slice();
         let (a, d1, r) = (&lap.a, &lap.d1, &self.r);
         for j in 0..n {
-            let xj = &data.x[j * d..(j + 1) * d];
+            let xj = &x[j * d..(j + 1) * d];
             let zcol = &zs[j * n..(j + 1) * n];
             // Diagonal: ∂K_jj/∂θ is s_f² for log s_f² and 0 for the length-scales.
             let wjj = 0.5 * (a[j] * a[j] - zcol[j]) + r[j] * d1[j];
@@ -1019,7 +1179,7 @@ impl GradScratch {
             for i in j + 1..n {
                 // Off-diagonal pairs, both orders: ½ (aaᵀ − Z) and r d1ᵀ terms, twice.
                 let w = a[i] * a[j] - zcol[i] + r[i] * d1[j] + r[j] * d1[i];
-                kernel.eval_grad_log_params(&data.x[i * d..(i + 1) * d], xj, &mut self.dk);
+                kernel.eval_grad_log_params(&x[i * d..(i + 1) * d], xj, &mut self.dk);
                 for (g, dk) in grad[..=d].iter_mut().zip(&self.dk) {
                     *g += w * dk;
                 }
@@ -1162,10 +1322,15 @@ impl<'a> Objective<'a> {
         }
         let kernel = Kernel::from_log_params(self.kind, &theta[..=d])?;
         let (bias, dbias) = self.bias(theta);
-        self.lap.compute(&kernel, self.link, bias, self.data)?;
+        let lik = Binomial {
+            link: self.link,
+            falls: self.data.falls,
+            runs: self.data.runs,
+        };
+        self.lap.compute(&kernel, &lik, bias, self.data.x)?;
         let lml = self.lap.lml();
         self.scratch
-            .lml_gradient(&self.lap, &kernel, self.data, grad);
+            .lml_gradient(&self.lap, &kernel, self.data.x, grad);
         match self.bias_mode {
             BiasMode::Learned => {}
             BiasMode::Fixed(_) => grad[d + 1] = 0.0,
@@ -1257,13 +1422,12 @@ impl GpClassifier {
     }
 
     fn recompute(&mut self) -> Result<()> {
-        let data = Data {
-            x: &self.x,
-            d: self.d,
+        let lik = Binomial {
+            link: self.link,
             falls: &self.falls,
             runs: &self.runs,
         };
-        self.lap.compute(&self.kernel, self.link, self.bias, data)?;
+        self.lap.compute(&self.kernel, &lik, self.bias, &self.x)?;
         self.lml = self.lap.lml();
         Ok(())
     }
@@ -1620,18 +1784,7 @@ impl GpClassifier {
     /// Panics if `x.len() != d` (a programming error; validate untrusted input first, or use
     /// [`GpClassifier::predict`]).
     pub fn predict_one(&self, x: &[f64], ws: &mut ClassifierWorkspace) -> ClassifierPrediction {
-        let (n, d) = (self.n(), self.d);
-        assert_eq!(x.len(), d, "query point has the wrong dimension");
-        ws.ensure(n, d);
-        let mut mu = self.bias;
-        for j in 0..n {
-            let kv = self.kernel.eval(x, &self.x[j * d..(j + 1) * d]);
-            mu += kv * self.lap.a[j];
-            ws.k[j] = kv * self.lap.sw[j];
-        }
-        linalg::solve_lower_vec(&self.lap.l, &mut ws.k);
-        let sf2 = self.kernel.signal_variance();
-        let var = (sf2 - linalg::dot(&ws.k, &ws.k)).clamp(0.0, sf2);
+        let (mu, var) = self.lap.latent(&self.kernel, &self.x, self.bias, x, ws);
         self.finish(mu, var)
     }
 
@@ -1653,44 +1806,10 @@ impl GpClassifier {
         dprob: &mut [f64],
         dz: &mut [f64],
     ) -> ClassifierPrediction {
-        let (n, d) = (self.n(), self.d);
-        assert_eq!(x.len(), d, "query point has the wrong dimension");
-        assert!(
-            dprob.len() == d && dz.len() == d,
-            "gradient buffers have the wrong length"
-        );
-        ws.ensure(n, d);
-        let mut mu = self.bias;
-        // dz holds ∂μ/∂x until the end.
-        dz.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..n {
-            let g = &mut ws.dk[j * d..(j + 1) * d];
-            let kv = self.kernel.eval_grad_a(x, &self.x[j * d..(j + 1) * d], g);
-            let aj = self.lap.a[j];
-            mu += kv * aj;
-            for (o, gp) in dz.iter_mut().zip(g.iter()) {
-                *o += aj * gp;
-            }
-            ws.k[j] = kv * self.lap.sw[j];
-        }
-        linalg::solve_lower_vec(&self.lap.l, &mut ws.k);
-        let sf2 = self.kernel.signal_variance();
-        let raw = sf2 - linalg::dot(&ws.k, &ws.k);
-        let var = raw.clamp(0.0, sf2);
-        // dprob holds ∂V/∂x until the end.
-        dprob.iter_mut().for_each(|v| *v = 0.0);
-        if raw > 0.0 {
-            linalg::solve_lower_t_vec_fast(&self.lap.l, &mut ws.k);
-            for j in 0..n {
-                let beta = self.lap.sw[j] * ws.k[j];
-                if beta != 0.0 {
-                    let g = &ws.dk[j * d..(j + 1) * d];
-                    for (o, gp) in dprob.iter_mut().zip(g) {
-                        *o -= 2.0 * beta * gp;
-                    }
-                }
-            }
-        }
+        // dz holds ∂μ/∂x and dprob ∂V/∂x until the end.
+        let (mu, var) =
+            self.lap
+                .latent_with_grad(&self.kernel, &self.x, self.bias, x, ws, dz, dprob);
         let pred = self.finish(mu, var);
         // z = μ s, s = (1 + c² V)^{-1/2}: dz = s dμ − ½ c² μ s³ dV; dP = g'(z) dz.
         let c2 = self.link.c2();
@@ -1776,11 +1895,9 @@ mod tests {
     /// positive semi-definite one passes without jitter.
     #[test]
     fn indefinite_kernel_matrix_exhausts_the_jitter_ladder() {
-        let x = [0.0, 1.0];
         let (falls, runs) = ([3u32, 0], [3u32, 3]);
-        let data = Data {
-            x: &x,
-            d: 1,
+        let lik = Binomial {
+            link: Link::Probit,
             falls: &falls,
             runs: &runs,
         };
@@ -1788,13 +1905,13 @@ mod tests {
         // Off-diagonal 3 with unit diagonal: eigenvalues 4 and −2; B is indefinite for W > ½.
         lap.k[(0, 1)] = 3.0;
         lap.k[(1, 0)] = 3.0;
-        match lap.mode_with_ladder(1.0, Link::Probit, 0.0, data) {
+        match lap.mode_with_ladder(1.0, &lik, 0.0) {
             Err(Error::NotPositiveDefinite { max_jitter }) => assert_eq!(max_jitter, 1e-2),
             other => panic!("expected NotPositiveDefinite, got {other:?}"),
         }
         lap.k[(0, 1)] = 1.0;
         lap.k[(1, 0)] = 1.0;
-        lap.mode_with_ladder(1.0, Link::Probit, 0.0, data).unwrap();
+        lap.mode_with_ladder(1.0, &lik, 0.0).unwrap();
         assert_eq!(lap.jitter, 0.0);
     }
 }

@@ -50,6 +50,7 @@
 //! ```
 
 pub mod classifier;
+pub mod fall_time;
 mod linalg;
 pub mod map;
 pub mod prior;
