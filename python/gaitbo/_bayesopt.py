@@ -174,6 +174,7 @@ class _OwnerLock:
         if _fcntl is None:  # pragma: no cover
             return
         key = os.path.realpath(journal)
+        os.makedirs(os.path.dirname(key), exist_ok=True)  # a new journal's folder
         with self._guard:
             if key in self._held:
                 self._held[key][1] += 1

@@ -187,6 +187,7 @@ class Contents:
 
     @property
     def version(self) -> int:
+        """The format version of the file (its header's ``version``; 1 if absent)."""
         return int(self.header.get("version", 1))
 
     @property
@@ -199,6 +200,7 @@ class Contents:
 
     @property
     def retracted(self) -> list[Trial]:
+        """Trials whose result was withdrawn (``gaitbo retract``), in ``id`` order."""
         return [t for t in self.trials if t.status == "retracted"]
 
     @property
