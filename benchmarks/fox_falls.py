@@ -18,7 +18,7 @@ every method). Recorded per (method, seed):
 
 Methods (``METHODS``):
 
-* ``paper``: ``gaitbo fox`` as it runs today (``gaitbo.experiments.fox.run_bo``, strategy
+* ``paper``: ``gaitbo fox`` with its shipped settings (``gaitbo.experiments.fox.run_bo``, strategy
   ``paper`` when the function takes a ``strategy``), recommendation ``opt.recommend()``;
 * ``fox-<strategy>``: ``run_bo(strategy=<strategy>)``, for the fall-aware strategies of
   ``gaitbo fox --strategy`` (refused while ``run_bo`` has no such argument);

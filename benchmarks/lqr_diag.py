@@ -2,7 +2,7 @@
 best evaluated gain (exact), of the best observation; the recommendation regret after 50/100/150
 evaluations. Usage:
     python benchmarks/lqr_diag.py "range(16)" "dict(output_transform='log-log-tail')"
-(keywords of gaitbo._core.Optimizer; evaluation k of seed s uses noise seed 1000 s + k + 1)."""
+(keywords of gaitbo.BayesOpt; evaluation k of seed s uses noise seed 1000 s + k + 1)."""
 
 import sys
 import time
@@ -13,19 +13,19 @@ import numpy as np
 
 def one(args):
     seed, kw, n_evals = args
-    from gaitbo import _core
+    from gaitbo import BayesOpt
     from gaitbo.problems import StochasticLQR
 
     p = StochasticLQR()
     fo = p.f_opt
-    opt = _core.Optimizer(np.asarray(p.bounds), n_init=15, seed=seed, **kw)
+    opt = BayesOpt(np.asarray(p.bounds), n_init=15, seed=seed, journal=None, **kw)
     X, Y, T = [], [], []
     asks = []
     checks = {}
     t0 = time.time()
     for k in range(n_evals):
         a = time.perf_counter()
-        x, src, info = opt.ask(np.zeros((0, 8)))
+        x = opt.ask()
         asks.append(time.perf_counter() - a)
         y = p.evaluate(x, seed=1000 * seed + k + 1)
         opt.tell(x, y)

@@ -136,7 +136,7 @@ def source(name: str) -> str:
     return f"Data: [`benchmarks/data/{name}.json`](benchmarks/data/{name}.json)."
 
 
-# ----------------------------------------------------------------------------- peers helpers
+# ----------------------------------------------------------------------------- the peers table
 class Peers:
     """The peers table indexed by (problem, library)."""
 

@@ -1,9 +1,9 @@
 """Scaling study of the engine: time per ``ask`` against the number of observations.
 
 For each n in ``--sizes`` (default 50, 100, 200, 500, 1000, 2000) in d = 8, an optimizer
-(``gaitbo._core.Optimizer``, the engine behind :class:`gaitbo.BayesOpt`) is told n - 1 uniform
-random points of a smooth 8-D test function and fitted once; then ``--reps`` times one more
-random observation is told and the next ``ask`` is timed. Two schedules are measured:
+(:class:`gaitbo.BayesOpt` without a journal) is told n - 1 uniform random points of a smooth
+8-D test function and fitted once by its first ``ask``; then ``--reps`` times the asked point
+is told and the next ``ask`` is timed. Two schedules are measured:
 
 * ``refit every step`` (``refit_every=1, refit_growth=0``): every timed ask re-estimates the
   MAP hyperparameters (one warm-started L-BFGS-B run; O(n^3) per likelihood evaluation) and
@@ -58,27 +58,27 @@ def _objective(x: np.ndarray) -> float:
 
 def time_asks(n: int, refit_every: int, reps: int, seed: int = 7) -> dict[str, Any]:
     """Median wall time of ``reps`` asks at n observations (see the module docs)."""
-    from gaitbo import _core
+    from gaitbo import BayesOpt
 
     rng = np.random.default_rng(seed + n)
     bounds = np.tile([0.0, 1.0], (D, 1))
-    # One start for the set-up fit: the random restarts would only slow the set-up down.
-    opt = _core.Optimizer(
-        bounds, n_init=0, seed=1, refit_every=refit_every, refit_growth=0.0, restarts=0
+    opt = BayesOpt(
+        bounds, n_init=0, seed=1, journal=None, refit_every=refit_every, refit_growth=0.0
     )
     for _ in range(n - 1):
         x = rng.uniform(size=D)
         opt.tell(x, _objective(x))
-    empty = np.zeros((0, D))
+    # The set-up fit is the first one, with random restarts; the timed refits that follow are
+    # warm-started single-start fits (a full refit comes only every fifth refit). Every asked
+    # point is told at once, so no pending point enters the next ask.
     t0 = time.perf_counter()
-    opt.ask(empty)
+    x = opt.ask()
     setup = time.perf_counter() - t0
     times = []
     for _ in range(reps):
-        x = rng.uniform(size=D)
         opt.tell(x, _objective(x))
         t0 = time.perf_counter()
-        opt.ask(empty)
+        x = opt.ask()
         times.append(time.perf_counter() - t0)
     return {"n": n, "median": statistics.median(times), "times": times, "setup_fit": setup}
 

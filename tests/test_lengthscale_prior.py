@@ -153,7 +153,7 @@ def test_noise_prior_low_is_the_documented_pair_and_is_journaled(tmp_path):
 
 
 def test_noise_prior_low_is_wrong_for_a_noisy_objective():
-    # Why "low" is not the default (BENCHMARKS.md, "Declared low noise"): noise std 0.6 on a
+    # Why "low" is not the default (docs/design/priors.md, "The noise prior"): noise std 0.6 on a
     # signal of std ~0.8, 25 points. The default prior finds a noise variance of the order of
     # the truth (0.16-0.44 over seeds 0-9); "low" holds it at 1e-3 (at most 6e-3).
     for seed in range(3):

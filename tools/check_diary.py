@@ -23,8 +23,8 @@ operator's interactive session at the robot (lines that speak of ``gaitbo sessio
 ``project#number`` (``optuna#332``) or as a URL, hex colours (``"#566573"``), a "helper"
 that is a thread or a function, and the physical sense of "carried" (a load carried by a
 leg). Literature references (volume/issue numbers of a journal paper) are allowed on lines
-that name a volume. This script itself is not scanned (``EXEMPT``): it has to name the
-phrases it looks for.
+that name a volume. This script and its test are not scanned (``EXEMPT``): they have to name
+the phrases they look for.
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ from pathlib import Path
 #: Bytes read to decide whether a file is text (a NUL byte in them means binary).
 SNIFF_BYTES = 8192
 
-#: Files not scanned: this script, which has to name the phrases it looks for.
-EXEMPT = {"tools/check_diary.py"}
+#: Files not scanned: this script and its test, which have to name the phrases they look for.
+EXEMPT = {"tools/check_diary.py", "tests/test_no_diary.py"}
 
 #: Folders skipped when the tree is walked without git (build output, caches, results).
 SKIP_DIRS = {
@@ -100,7 +100,8 @@ RULES: tuple[Rule, ...] = (
         "relative-session",
         r"\b(this|that|previous|earlier|later|last|past|prior|same) sessions?\b"
         r"(?!\s+(closed|prompt))|\bsession's\b",
-        allow_line=_LAB_SESSION + (r"\b(trials?|operator|prompt|claim|claimed|journal)\b",),
+        allow_line=_LAB_SESSION
+        + (r"\b(trials?|operators?|prompt|claims?|claimed|journal|measurements?)\b",),
         why="a session of work named relative to the present one; the lab session (a line "
         "about trials, the operator, the prompt or the journal) is allowed",
     ),
@@ -135,7 +136,7 @@ RULES: tuple[Rule, ...] = (
         allow_span=(
             r"\bhelpers? (function|functions|method|methods|script|scripts|class|classes)\b",
             r"\bhelpers? `",
-            r"-{3,}\s+helpers?\s*$",  # a code section header: // ------ helpers
+            r"-{2,}\s*helpers?\b",  # a code section header: // ------ helpers, # -- helpers for
         ),
         why="a person who did part of the work; a helper thread or function is allowed",
     ),
