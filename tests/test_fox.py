@@ -175,15 +175,34 @@ def test_random_parameters_never_give_nan():
         assert math.isfinite(r.distance) and math.isfinite(r.energy)
 
 
-def test_plot_and_animation_files(tmp_path):
+def test_plot_and_animation_show_the_recorded_run(tmp_path):
+    from matplotlib.image import imread
+    from PIL import Image
+
     run = fox.simulate(fox.HAND_TUNED, seed=0, duration=1.0, record=True)
     png = tmp_path / "run.png"
-    fox.plot_run(run, png)
-    assert png.stat().st_size > 10_000
+    fig = fox.plot_run(run, png)
+    # The figure's data are the run's records: four joint angles, the FSM state, the hip.
+    angles, states, hips = fig.axes[0], fig.axes[1], fig.axes[3]
+    curves = [ln for ln in angles.lines if len(ln.get_xdata()) == len(run.t)]
+    assert len(curves) == 4
+    for j, ln in enumerate(curves):
+        assert np.array_equal(ln.get_xdata(), run.t)
+        assert np.array_equal(ln.get_ydata(), run.joint_angles[:, j])
+    # The dotted lines are the gait's switching thresholds th_l1, th_l2, th_r1, th_r2.
+    levels = sorted(ln.get_ydata()[0] for ln in angles.lines if ln.get_linestyle() == ":")
+    assert levels == sorted(fox.HAND_TUNED[:4])
+    assert np.array_equal(states.lines[0].get_ydata(), run.state)
+    assert np.allclose(hips.lines[0].get_ydata(), run.trunk_xy[:, 0] - run.trunk_xy[0, 0])
+    assert any(f"{run.mean_velocity:.3f} m/s" in t.get_text() for t in fig.texts)  # the title
+    # The file is that figure: 9 x 8 inches at 110 dpi.
+    assert imread(png).shape[:2] == (880, 990)
     gif = fox.animate(run, tmp_path / "run.gif", max_frames=8)
-    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames == 8
+        assert im.info["duration"] == 40  # 25 frames per second
     frame = fox.save_frame(run, 10, tmp_path / "frame.png")
-    assert frame.stat().st_size > 2_000
+    assert imread(frame).shape[:2] == (288, 480)  # 6 x 3.6 inches at 80 dpi
     with pytest.raises(ValueError, match="run"):
         fox.plot_run(fox.simulate(fox.HAND_TUNED, duration=0.5), png)
     with pytest.raises(ValueError, match="path"):

@@ -21,9 +21,16 @@ def quick_run(tmp_path_factory):
 def test_quick_run_writes_every_file(quick_run):
     for name in ("journal.jsonl", "summary.json", "fig8_speed.png", "best_gait_run.png"):
         assert (quick_run / name).stat().st_size > 0, name
-    gif = quick_run / "best_gait.gif"
-    assert 0 < gif.stat().st_size < 3_000_000
-    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    from PIL import Image
+
+    # --quick animates at most the first second of the recommended gait (less if it falls
+    # sooner), in real time at 15 frames per second: each frame lasts 1/15 s to the GIF's
+    # 10-ms resolution.
+    with Image.open(quick_run / "best_gait.gif") as gif:
+        assert gif.format == "GIF" and 1 <= gif.n_frames <= 15 + 1
+        for i in range(gif.n_frames):
+            gif.seek(i)
+            assert gif.info["duration"] in (60, 70), i
     assert (quick_run / "fig8_speed.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -196,12 +203,21 @@ def test_variants_benchmark_runs_and_replays_gaitbo_fox(tmp_path):
 
 
 def test_gaitbo_fox_keeps_the_prior_its_docs_were_measured_with(tmp_path):
-    # The engine's noisy-mode default became (0.3, 0.5); Fox's measurements use (0.5, 1).
+    # docs/fox.md states the length-scale prior its numbers were measured with; the run uses
+    # that prior rather than the engine's noisy-mode default, journals it, and a resume keeps it.
+    import re
+    from pathlib import Path
+
     from gaitbo import BayesOpt
     from gaitbo.experiments.fox import LENGTHSCALE_PRIOR, run_bo
 
-    assert LENGTHSCALE_PRIOR == (0.5, 1.0)
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "fox.md").read_text(encoding="utf-8")
+    m = re.search(r"wide length-scale prior `N\(log ([\d.]+), ([\d.]+)\)`", doc)
+    assert m, "docs/fox.md no longer states gaitbo fox's length-scale prior"
+    documented = [float(m[1]), float(m[2])]
+    assert list(LENGTHSCALE_PRIOR) == documented
     path = tmp_path / "fox.jsonl"
     opt, _ = run_bo(evals=1, seed=0, journal=str(path))
-    assert opt.lengthscale_prior == [0.5, 1.0]
-    assert BayesOpt.resume(path).lengthscale_prior == [0.5, 1.0]
+    assert opt.lengthscale_prior == documented
+    assert BayesOpt.resume(path).lengthscale_prior == documented
+    assert BayesOpt(fox.BOUNDS, seed=0).lengthscale_prior != documented  # not the default

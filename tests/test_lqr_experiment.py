@@ -6,6 +6,8 @@ import argparse
 import csv
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,7 +109,12 @@ def test_bad_settings_raise_value_error(tmp_path):
 def test_lengthscale_prior_flag(capsys):
     parser = argparse.ArgumentParser()
     lqr.add_parser(parser.add_subparsers())
-    assert parser.parse_args(["lqr"]).lengthscale_prior == lqr.LENGTHSCALE_PRIOR == (0.5, 1.0)
+    # The default is the prior docs/lqr.md's numbers were measured with, as the page states it.
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "lqr.md").read_text(encoding="utf-8")
+    m = re.search(r"`--lengthscale-prior ([\d.]+),([\d.]+)`, the default of the command", doc)
+    assert m, "docs/lqr.md no longer states the default of --lengthscale-prior"
+    documented = (float(m[1]), float(m[2]))
+    assert parser.parse_args(["lqr"]).lengthscale_prior == lqr.LENGTHSCALE_PRIOR == documented
     assert parser.parse_args(["lqr", "--lengthscale-prior", "0.3,0.5"]).lengthscale_prior == (
         0.3,
         0.5,

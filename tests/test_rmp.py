@@ -188,13 +188,22 @@ def test_cli_quick_end_to_end(tmp_path):
     assert proc.returncode == 0, proc.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["settings"]["evals_per_trajectory"] == 8
+    # Per joint: 8 evaluations for each of the 3 trajectories; jointly the same total budget.
     assert s["bo_per_joint"]["evals"] == 24 and s["bo_joint"]["evals"] == 24
-    assert len(s["bo_per_joint"]["ratio_to_lwr"]) == 3
-    for name in (
-        "rmp_fig5_trajectories.png",
-        "rmp_convergence.png",
-        "rmp_walk_strip.png",
-        "rmp_walk.gif",
-    ):
-        assert (out / name).stat().st_size > 1000
+    # The ratios are the BO fits' errors over the LWR fit's (on the noisy demonstration), per
+    # trajectory.
+    bo_mse, lwr_mse = (np.array(s[k]["mse"]["noisy"]) for k in ("bo_per_joint", "lwr"))
+    assert np.allclose(s["bo_per_joint"]["ratio_to_lwr"], bo_mse / lwr_mse)
+    from matplotlib.image import imread
+    from PIL import Image
+
+    for name in ("rmp_fig5_trajectories.png", "rmp_convergence.png", "rmp_walk_strip.png"):
+        img = imread(out / name)
+        assert img.ndim == 3 and img[..., :3].std() > 0.01, name  # an image, not a blank
+    # The animation is the BO walk in real time: a 40-ms frame every 0.04 s of the walk, from
+    # its start to its end.
+    walk = s["walks"]["bo_per_joint"]
+    with Image.open(out / "rmp_walk.gif") as gif:
+        assert gif.info["duration"] == 40
+        assert abs((gif.n_frames - 1) * 0.04 - walk["duration"]) <= 0.04
     assert "walk (lwr)" in proc.stdout

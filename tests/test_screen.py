@@ -83,16 +83,18 @@ def test_main_appends_resumes_and_summarizes(tmp_path, capsys):
 
 def test_noise_fraction_is_recorded_and_scales_the_noise(tmp_path, capsys):
     out = tmp_path / "s.jsonl"
+    protocol_fraction = screen.peers.NOISE_FRACTION
     argv = ["--variants", '{"default": {}}', "--problems", "branin_noisy", "--seeds", "0-0"]
     argv += ["--iters", "2", "--out", str(out)]
     assert screen.main(argv) == 0
     assert screen.main([*argv, "--noise-fraction", "0.2"]) == 0
     rows = [json.loads(line) for line in out.read_text().splitlines()]
-    assert [r["noise_fraction"] for r in rows] == [0.05, 0.2]  # a separate run, not "done"
+    # The default is the protocol's fraction; 0.2 is a separate run, not "done".
+    assert [r["noise_fraction"] for r in rows] == [protocol_fraction, 0.2]
     assert rows[0]["regret"] != rows[1]["regret"]
     assert "| branin_noisy | 2 | peers | 0.2 | default | 1 |" in capsys.readouterr().out
     # The fraction is an argument, not module state: the protocol's is untouched.
-    assert screen.peers.NOISE_FRACTION == 0.05
+    assert screen.peers.NOISE_FRACTION == protocol_fraction
     with pytest.raises(SystemExit, match="--noise-fraction.*-1"):
         screen.main([*argv, "--noise-fraction", "-1"])
 
