@@ -27,8 +27,10 @@ fmt:
 rust-test:
 	cargo test --workspace
 
+# Two xdist workers (the CI machine has two cores); tests that build on each other share a
+# worker (tests/conftest.py). A test that hangs fails after 15 minutes instead of blocking CI.
 py-test:
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n 2 --dist loadgroup --timeout 900 --durations 25
 
 # Editable development install (dev profile: dependencies optimized, our crates quick to rebuild).
 develop:
