@@ -344,7 +344,7 @@ impl Settings {
 
     /// Read the `config` of a journal header of `version` (the header's `config_version`;
     /// 1 for journals that predate it). Settings missing from an older journal get the value
-    /// that journal was run with, which is not always today's default: before `"auto"`
+    /// that journal was run with, which is not always the current default: before `"auto"`
     /// existed, the output transform was the log tail.
     pub fn from_journal(config: &Value, version: u32) -> Result<Settings> {
         if version > SETTINGS_VERSION {

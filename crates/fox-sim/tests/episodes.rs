@@ -113,7 +113,7 @@ fn hand_tuned_walks_the_papers_12_s_episodes() {
     }
 }
 
-/// The acceptance test of the issue: 60 s in at least 9 of 10 seeds at a steady speed.
+/// The walking criterion: 60 s in at least 9 of 10 seeds at a steady speed.
 /// About 10 s of CPU in the dev profile: `cargo test -p fox-sim -- --ignored`.
 #[test]
 #[ignore]

@@ -85,7 +85,7 @@ gait in 100 evaluations; with 0.3, 9 of 10 did (docs/fox.md, "Exploration")."""
 LENGTHSCALE_PRIOR = (0.5, 1.0)
 """Length-scale prior ``(median, log std)`` of Fox's MAP fits, unit-cube units: the wide prior
 every Fox measurement in docs/fox.md was made with. The engine's default for a noisy objective
-became ``(0.3, 0.5)`` in version 0.1's session 7 (better on noisy Hartmann-6 and the LQR,
+is ``(0.3, 0.5)`` (better on noisy Hartmann-6 and the LQR,
 BENCHMARKS.md "Length-scale prior"); on Fox that prior measured 0.443 m/s median against
 0.494 over 30 seeds (docs/fox.md, variant ``fox_ls_0.3_narrow``), so Fox keeps this one."""
 

@@ -57,7 +57,7 @@ def optimize_weights(
 
     t0 = time.perf_counter()
     # docs/rmp.md was measured with the log tail (the engine's default until "auto") and the
-    # wide length-scale prior (the engine's default for a noisy objective until session 7).
+    # wide length-scale prior (the engine's earlier default for a noisy objective).
     res = minimize(
         f,
         bounds,
