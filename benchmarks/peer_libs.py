@@ -21,6 +21,8 @@ random        uniform random search                                             
 gaitbo        ``gaitbo.BayesOpt(bounds, n_init=0, seed=seed)``: the defaults       lowest
               (the initial points are told)                                        posterior
                                                                                    mean
+gaitbo-det    the same, the objective declared deterministic (``noise="none"``,    lowest
+              or ``min_noise_variance=1e-14`` where that setting does not exist)   post. mean
 optuna-tpe    ``optuna.samplers.TPESampler(seed, n_startup_trials=n_init)``         best seen
 optuna-gp     ``optuna.samplers.GPSampler(seed, n_startup_trials=n_init)``          best seen
 ax            Ax's ``Client`` with its default generation strategy, the initial    model's
@@ -65,7 +67,17 @@ __all__ = [
     "version",
 ]
 
-LIBRARIES = ("random", "gaitbo", "optuna-tpe", "optuna-gp", "ax", "egobox", "skopt", "bayes_opt")
+LIBRARIES = (
+    "random",
+    "gaitbo",
+    "gaitbo-det",
+    "optuna-tpe",
+    "optuna-gp",
+    "ax",
+    "egobox",
+    "skopt",
+    "bayes_opt",
+)
 """Every library :func:`make` knows, in the order the reports list them."""
 
 CONSTRAINED = frozenset({"random", "gaitbo", "optuna-tpe", "optuna-gp", "ax"})
@@ -74,6 +86,7 @@ CONSTRAINED = frozenset({"random", "gaitbo", "optuna-tpe", "optuna-gp", "ax"})
 PACKAGES: dict[str, tuple[str, ...]] = {
     "random": (),
     "gaitbo": (),
+    "gaitbo-det": (),
     "optuna-tpe": ("optuna",),
     "optuna-gp": ("optuna", "torch"),
     "ax": ("ax-platform", "botorch", "torch"),
@@ -275,8 +288,11 @@ class _Gaitbo(Adapter):
         super().__init__(*a)
         from gaitbo import BayesOpt
 
-        self._opt = BayesOpt(self.bounds, n_init=0, seed=self.seed)
+        self._opt = BayesOpt(self.bounds, n_init=0, seed=self.seed, **self._settings(BayesOpt))
         self._trial = None
+
+    def _settings(self, cls: Any) -> dict[str, Any]:
+        return {}
 
     def _ask(self, x0):
         if x0 is not None:
@@ -294,6 +310,17 @@ class _Gaitbo(Adapter):
 
     def _recommend(self):
         return self._opt.recommend()[0]
+
+
+class _GaitboDet(_Gaitbo):
+    lib = "gaitbo-det"
+
+    def _settings(self, cls: Any) -> dict[str, Any]:
+        import inspect
+
+        if "noise" in inspect.signature(cls.__init__).parameters:
+            return {"noise": "none"}
+        return {"min_noise_variance": 1e-14}
 
 
 def _quiet_optuna() -> Any:
@@ -492,6 +519,7 @@ class _BayesOpt(Adapter):
 _ADAPTERS: dict[str, type[Adapter]] = {
     "random": _Random,
     "gaitbo": _Gaitbo,
+    "gaitbo-det": _GaitboDet,
     "optuna-tpe": _Optuna,
     "optuna-gp": _OptunaGP,
     "ax": _Ax,

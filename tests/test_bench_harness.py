@@ -49,7 +49,7 @@ def _drive(ad, n, feasible=None):
     return ad.recommend()
 
 
-@pytest.mark.parametrize("lib", ["random", "gaitbo"])
+@pytest.mark.parametrize("lib", ["random", "gaitbo", "gaitbo-det"])
 def test_test_extra_adapters_start_from_the_shared_design_and_recommend_a_told_point(lib):
     ad = peer_libs.make(lib, BOUNDS, seed=3, n_init=3)
     x_rec = _drive(ad, 8)
@@ -131,7 +131,7 @@ def _make_or_skip(lib, **kw):
         pytest.skip(f"{lib} is in the bench extra, not installed here: {exc}")
 
 
-@pytest.mark.parametrize("lib", [p for p in peer_libs.LIBRARIES if p not in ("random", "gaitbo")])
+@pytest.mark.parametrize("lib", [p for p in peer_libs.LIBRARIES if peer_libs.PACKAGES[p]])
 def test_bench_extra_peers_follow_the_protocol(lib):
     ad = _make_or_skip(lib)
     x_rec = _drive(ad, 4)
@@ -265,6 +265,24 @@ def test_bbob_writes_resumes_and_reports(tmp_path, capsys):
     assert "| f8 | Rosenbrock |" in text
     assert "gaitbo's median lower than: random" in text
     assert (tmp_path / "bbob" / "profile.png").stat().st_size > 10_000
+
+
+def test_bbob_rows_leave_out_a_method_that_has_not_run_every_instance():
+    def rec(m, i, regret):
+        return {
+            "method": m,
+            "variant": "noiseless",
+            "dim": 2,
+            "function": 1,
+            "instance": i,
+            "regret": regret,
+        }
+
+    recs = [rec("gaitbo", 1, 1.0), rec("gaitbo", 2, 3.0), rec("gaitbo", 3, 2.0)]
+    recs += [rec("random", 1, 0.5), rec("random", 2, 0.0)]
+    assert bbob._medians(recs) == {("noiseless", 2, 1): {"gaitbo": 2.0}}
+    recs.append(rec("random", 3, 4.0))
+    assert bbob._medians(recs) == {("noiseless", 2, 1): {"gaitbo": 2.0, "random": 0.5}}
 
 
 def test_bbob_refuses_bad_arguments(capsys):
