@@ -62,13 +62,14 @@ def test_existing_journal_needs_resume(quick_run):
 
 
 def test_resume_continues_like_an_uninterrupted_run(tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    common = ["--quick", "--no-animation", "--check-duration", "2", "--check-seeds", "1"]
-    assert exp.main(common + ["--evals", "5", "--out", str(a)]) == 0
-    assert exp.main(common + ["--evals", "8", "--out", str(a), "--resume"]) == 0
-    assert exp.main(common + ["--evals", "8", "--out", str(b)]) == 0
-    ta = read_journal(a / "journal.jsonl").in_tell_order
-    tb = read_journal(b / "journal.jsonl").in_tell_order
+    # The loop behind `gaitbo fox --resume` (run_bo on an existing journal), without the
+    # figures and checks of the command; docs/fox.md runs the command itself with --resume.
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    exp.run_bo(evals=5, seed=0, journal=a)
+    exp.run_bo(evals=8, seed=0, journal=a)
+    exp.run_bo(evals=8, seed=0, journal=b)
+    ta = read_journal(a).in_tell_order
+    tb = read_journal(b).in_tell_order
     assert len(ta) == len(tb) == 8
     for u, v in zip(ta, tb):
         assert np.allclose(u.x, v.x, rtol=0, atol=1e-9)
