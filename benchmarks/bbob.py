@@ -382,6 +382,12 @@ def report(out: str | os.PathLike[str]) -> str:
                 t = sum(med[k]["gaitbo"] == med[k][m] for k in both)
                 wins.append(f"{m} {w} (ties {t}) of {len(both)}")
             agg_lines.append("  - gaitbo's median lower than: " + ", ".join(wins))
+            if "gaitbo-det" in methods:
+                both = [k for k in keys if "gaitbo" in med[k] and "gaitbo-det" in med[k]]
+                near = sum(med[k]["gaitbo"] <= 2 * med[k]["gaitbo-det"] for k in both)
+                agg_lines.append(
+                    f"  - gaitbo's median within 2x of gaitbo-det's: {near} of {len(both)}"
+                )
     text = "\n".join(lines + agg_lines) + "\n"
     text += (
         "\n![performance profile](profile.png)\n\nPerformance profile: per method the share "
@@ -394,36 +400,51 @@ def report(out: str | os.PathLike[str]) -> str:
 
 
 def _profile(med: dict[tuple, dict[str, float]], groups: list[tuple], path: Path) -> None:
-    """Dolan-More performance profiles, one panel per (variant, dimension)."""
+    """Dolan-More performance profiles: one row of panels per variant, one column per
+    dimension."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    n = len(groups)
-    fig = Figure(figsize=(4.2 * n, 3.6))
+    variants = list(dict.fromkeys(g[0] for g in groups))
+    dims = sorted({g[1] for g in groups})
+    fig = Figure(figsize=(4.2 * len(dims), 3.2 * len(variants) + 0.8))
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1, n, squeeze=False)[0]
+    axes = fig.subplots(len(variants), len(dims), squeeze=False)
     colors = {m: f"C{i}" for i, m in enumerate(REPORT_ORDER)}
-    for ax, (variant, dim) in zip(axes, groups):
-        keys = [k for k in med if k[:2] == (variant, dim)]
-        methods = _order({m for k in keys for m in med[k]})
-        full = [k for k in keys if all(m in med[k] for m in methods)]
-        worst = max((med[k][m] / min(med[k].values()) for k in full for m in methods), default=1)
-        # up to past the largest ratio, so that every curve reaches 1
-        taus = np.logspace(0, max(2.0, math.log10(worst) + 0.3), 400)
-        for m in methods:
-            ratios = np.array([med[k][m] / min(med[k].values()) for k in full])
-            rho = [(ratios <= t).mean() for t in taus]
-            ax.step(taus, rho, where="post", color=colors.get(m), label=m, lw=1.6)
-        ax.set_xscale("log")
-        ax.set_ylim(0, 1.02)
-        ax.set_xlabel("tau (regret / lowest regret of the function)")
-        ax.set_title(f"{variant}, d = {dim} ({len(full)} functions)", fontsize=10)
-        ax.grid(alpha=0.3, lw=0.5)
-    axes[0].set_ylabel("share of functions within tau of the best")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False)
+    legend: dict[str, Any] = {}
+    for r, variant in enumerate(variants):
+        for c, dim in enumerate(dims):
+            ax = axes[r][c]
+            keys = [k for k in med if k[:2] == (variant, dim)]
+            if not keys:
+                ax.axis("off")
+                continue
+            methods = _order({m for k in keys for m in med[k]})
+            full = [k for k in keys if all(m in med[k] for m in methods)]
+            ratios = {
+                m: np.array([med[k][m] / min(med[k].values()) for k in full]) for m in methods
+            }
+            worst = max((float(v.max()) for v in ratios.values() if v.size), default=1.0)
+            # up to past the largest ratio, so that every curve reaches 1
+            taus = np.logspace(0, max(2.0, math.log10(worst) + 0.3), 400)
+            for m in methods:
+                rho = [(ratios[m] <= t).mean() for t in taus] if full else np.zeros_like(taus)
+                (line,) = ax.step(taus, rho, where="post", color=colors.get(m), label=m, lw=1.6)
+                legend.setdefault(m, line)
+            ax.set_xscale("log")
+            ax.set_ylim(0, 1.02)
+            ax.set_title(f"{variant}, d = {dim} ({len(full)} functions)", fontsize=10)
+            ax.grid(alpha=0.3, lw=0.5)
+            if r == len(variants) - 1:
+                ax.set_xlabel("tau (regret / lowest regret of the function)")
+            if c == 0:
+                ax.set_ylabel("share within tau of the best")
+    order = _order(set(legend))
+    fig.legend(
+        [legend[m] for m in order], order, loc="lower center", ncol=len(order), frameon=False
+    )
     fig.suptitle("BBOB: performance profiles of the median regret at 25 d evaluations")
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.tight_layout(rect=(0, 0.6 / fig.get_figheight(), 1, 1))
     fig.savefig(path, dpi=110)
 
 
