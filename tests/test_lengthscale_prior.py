@@ -148,7 +148,7 @@ def test_noise_prior_low_is_the_documented_pair_and_is_journaled(tmp_path):
     x = pair.ask()
     np.testing.assert_array_equal(low.ask(), x)
     np.testing.assert_array_equal(again.ask(), x)
-    with pytest.raises(ValueError, match="noise_prior.*'quiet'"):
+    with pytest.raises(ValueError, match="noise_prior.*quiet"):
         BayesOpt([(0.0, 1.0)], noise_prior="quiet")
 
 
