@@ -3,6 +3,11 @@
 
 PYTHON ?= python3
 RUST_LINT_FLAGS = -D warnings
+# Test builds without debug info: the dependencies are built at opt-level 3 in the dev profile,
+# and their debug info was about 30 % of the cold `cargo test` build (776 -> 554 CPU-s on the
+# 2-core machine). Exported, so the cargo commands that the docs' code blocks run under pytest
+# build with the same profile and reuse the test build instead of compiling again.
+export CARGO_PROFILE_DEV_DEBUG = 0
 # Python folders that exist in this checkout (ruff fails on a missing path).
 PY_DIRS = $(wildcard python tests benchmarks examples tools)
 
@@ -24,8 +29,11 @@ fmt:
 	cargo fmt --all
 	$(PYTHON) -m ruff format $(PY_DIRS)
 
+# The default members (bo-core, fox-sim, rmp-sim; the bindings crate has no Rust tests). Their
+# feature set is the one `cargo run --example NAME` (without -p) builds, so the docs' example
+# runs under pytest find every crate fresh; `-p bo-core` alone would resolve other features.
 rust-test:
-	cargo test --workspace
+	cargo test
 
 # Two xdist workers (the CI machine has two cores); tests that build on each other share a
 # worker (tests/conftest.py). A test that hangs fails after 15 minutes instead of blocking CI.
