@@ -1490,7 +1490,8 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
 
 
 def _take_trial(run: _Run, journal: str, me: str) -> Trial:
-    """The trial this session measures next, claimed: a free pending one, else a new one."""
+    """The trial an interactive `gaitbo session` measures next, claimed: a free pending one, else
+    a new one."""
     free, _held = _sort_pending(run, journal, me)
     t = free[0] if free else _new_trials(run, journal, 1)[0]
     if t.claimed_by != me:
