@@ -78,7 +78,8 @@ class TrialBatch(np.ndarray):
         return (np.asarray, (np.asarray(self).copy(),))
 
 
-def _check_bounds(bounds: Any) -> np.ndarray:
+def check_bounds(bounds: Any) -> np.ndarray:
+    """``bounds`` as a (d, 2) float array; ``ValueError`` naming what is wrong."""
     try:
         b = np.asarray(bounds, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -261,7 +262,7 @@ class BayesOpt:
         exclusive: bool = True,
         **settings: Any,
     ) -> None:
-        self.bounds = _check_bounds(bounds)
+        self.bounds = check_bounds(bounds)
         d = self.bounds.shape[0]
         self.dim = d
         cfg = make_config(config, settings)

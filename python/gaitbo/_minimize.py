@@ -19,7 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from gaitbo._bayesopt import BayesOpt, Config, as_value, make_config, with_settings_signature
+from gaitbo._bayesopt import (
+    BayesOpt,
+    Config,
+    as_value,
+    check_bounds,
+    make_config,
+    with_settings_signature,
+)
 from gaitbo._result import OptimizeResult
 
 __all__ = ["minimize", "DaemonThreadExecutor", "InlineExecutor"]
@@ -431,9 +438,9 @@ def _open(
     exists = journal is not None and os.path.exists(journal) and os.path.getsize(journal) > 0
     if not exists:
         cfg = make_config(config, settings)
-        d = np.shape(np.asarray(bounds, dtype=object))[0] if np.ndim(bounds) else 0
+        d = check_bounds(bounds).shape[0]
         n_init = cfg.n_init
-        if n_init is None and d and d + 1 > n_evals:
+        if n_init is None and d + 1 > n_evals:
             settings = dict(settings, n_init=n_evals)  # a budget smaller than the design
         elif n_init is not None and n_init > n_evals:
             raise ValueError(f"n_init: {n_init} initial points exceed n_evals={n_evals}")
