@@ -635,6 +635,18 @@ class BayesOpt:
         mean, std = self._call("predict", np.ascontiguousarray(Xa))
         return (mean, std) if return_std else mean
 
+    def fall_probability(self, X: Any) -> np.ndarray:
+        """``P(fall | x)`` of the fall model at ``X`` ((m, d), user units): shape (m,).
+
+        The model is the ``fall_model`` setting's classifier, fitted on every finished trial
+        that reported ``falls=(k, m)``; NaN everywhere while there is none (or with
+        ``fall_model="none"``).
+        """
+        Xa = np.atleast_2d(np.asarray(X, dtype=float))
+        if Xa.shape[1] != self.dim:
+            raise ValueError(f"X: need shape (m, {self.dim}), got {Xa.shape}")
+        return np.asarray(self._call("fall_probability", np.ascontiguousarray(Xa)), dtype=float)
+
     @property
     def model(self) -> Any:
         """A snapshot of the fitted GP, as a :class:`gaitbo.GaussianProcess` in *model units*.

@@ -218,6 +218,12 @@ class Config:
         min_noise_variance: float = 1e-06,
         lengthscale_prior: str | Sequence[float] | None = None,
         noise_prior: str | Sequence[float] | None = None,
+        fall_model: str = "gp-logit",
+        fall_weight: bool | None = None,
+        max_fall_risk: float | None = None,
+        fall_prior_risk: float | None = None,
+        recommend_fall_risk: float = 0.1,
+        safe_points: Sequence[Sequence[float]] | None = None,
     ) -> None: ...
     def replace(self, **settings: Any) -> Config: ...
     def get(self, name: str) -> Any: ...

@@ -75,6 +75,7 @@ pub mod cancel;
 pub mod design;
 pub mod direct;
 pub mod error;
+pub mod fall;
 pub mod gp;
 pub mod kernel;
 pub mod lbfgs;

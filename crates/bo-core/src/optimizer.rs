@@ -20,11 +20,13 @@
 //! only on the number of observations, so a run resumed from its journal makes the same
 //! choices as an uninterrupted one.
 
-use crate::acqopt::{AcquisitionOptimizer, DuplicateFilter};
+use crate::acqopt::{AcquisitionOptimizer, DuplicateFilter, GpAcquisition};
 use crate::acquisition::{AcqContext, Acquisition};
 use crate::cancel::{Interrupt, Never};
 use crate::design::Design;
 use crate::error::{Error, Result};
+use crate::fall::{self, FallAware, FallConfig};
+use crate::gp::classifier::GpClassifier;
 use crate::gp::{
     FitOptions, GaussianProcess, HyperBounds, HyperPrior, Hyperparameters, LogNormalPrior,
     MeanFunction,
@@ -180,6 +182,12 @@ pub struct OptimizerConfig {
     pub output_transform: OutputTransform,
     /// Acquisition-optimizer budgets.
     pub inner: InnerOptions,
+    /// The fall model and how it shapes the search and the recommendation (default: none;
+    /// [`crate::fall`]).
+    pub fall: FallConfig,
+    /// Points (user units, each of length d, inside the box) known to be safe, e.g. gaits
+    /// known to walk: handed out first, before the initial design (default none).
+    pub safe_points: Vec<Vec<f64>>,
 }
 
 impl OptimizerConfig {
@@ -204,6 +212,8 @@ impl OptimizerConfig {
             min_noise_variance: DEFAULT_MIN_NOISE_VARIANCE,
             output_transform: OutputTransform::default(),
             inner: InnerOptions::default(),
+            fall: FallConfig::default(),
+            safe_points: Vec::new(),
         }
     }
 
@@ -263,6 +273,24 @@ impl OptimizerConfig {
         if let Some(w) = &self.noise_prior {
             w.validate("noise_prior")?;
         }
+        self.fall.validate()?;
+        let d = self.bounds.len();
+        for (i, p) in self.safe_points.iter().enumerate() {
+            let bad = |why: String| Err(Error::invalid("safe_points", format!("point {i}: {why}")));
+            if p.len() != d {
+                return bad(format!(
+                    "need {d} values (the dimension of bounds), got {}",
+                    p.len()
+                ));
+            }
+            for (j, (&v, &(lo, hi))) in p.iter().zip(&self.bounds).enumerate() {
+                if !(v.is_finite() && v >= lo && v <= hi) {
+                    return bad(format!(
+                        "component {j} = {v} lies outside the bounds ({lo}, {hi})"
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -307,6 +335,8 @@ pub struct Suggestion {
     /// for the model (and asymmetric where the transform is nonlinear), unlike `mean ±
     /// 1.96 std`. NaN without a model.
     pub band95: (f64, f64),
+    /// `P(fall | x)` of the fall model ([`crate::fall`]); `None` without one.
+    pub p_fall: Option<f64>,
 }
 
 /// The recommendation: the evaluated point with the lowest posterior mean.
@@ -320,6 +350,8 @@ pub struct Recommendation {
     pub std: f64,
     /// Index of the point among the observations.
     pub index: usize,
+    /// `P(fall | x)` of the fall model there; `None` without one.
+    pub p_fall: Option<f64>,
 }
 
 /// The state that a journal needs to resume a run exactly: the hyperparameters of the last
@@ -356,6 +388,14 @@ pub struct Optimizer {
     /// Number of MAP refits so far (decides which ones restart).
     n_refits: usize,
     warm: Option<Vec<f64>>,
+    /// Fall data (unit cube, row-major, with falls and runs per point), set by the caller
+    /// before each ask ([`Optimizer::set_fall_data`]).
+    fall_xu: Vec<f64>,
+    fall_k: Vec<u32>,
+    fall_m: Vec<u32>,
+    /// The fall model fitted on exactly the fall data above.
+    classifier: Option<GpClassifier>,
+    classifier_current: bool,
 }
 
 /// Two-sided 95% standard normal quantile.
@@ -402,6 +442,11 @@ impl Optimizer {
             n_fit: 0,
             n_refits: 0,
             warm: None,
+            fall_xu: Vec::new(),
+            fall_k: Vec::new(),
+            fall_m: Vec::new(),
+            classifier: None,
+            classifier_current: true,
             cfg,
         };
         opt.draw_design()?;
@@ -409,13 +454,97 @@ impl Optimizer {
     }
 
     fn draw_design(&mut self) -> Result<()> {
-        self.init_points = if self.cfg.n_init == 0 {
+        let safe: Vec<Vec<f64>> = self
+            .cfg
+            .safe_points
+            .iter()
+            .map(|p| self.to_unit(p))
+            .collect();
+        let design = if self.cfg.n_init == 0 {
             Vec::new()
         } else {
             let mut rng = Rng::from_stream(self.cfg.seed, STREAM_DESIGN);
             self.cfg.design.sample(self.cfg.n_init, self.d, &mut rng)?
         };
+        self.init_points = safe.into_iter().chain(design).collect();
         Ok(())
+    }
+
+    /// The fall data the fall model is fitted on: points `x` (user units, row-major n × d,
+    /// inside the box), of whose `runs[i] >= 1` runs `falls[i]` fell. Replaces the previous
+    /// data; the model is refitted at the next use if they changed.
+    pub fn set_fall_data(&mut self, x: &[f64], falls: &[u32], runs: &[u32]) -> Result<()> {
+        let n = falls.len();
+        if x.len() != n * self.d || runs.len() != n {
+            return Err(Error::invalid(
+                "falls",
+                format!(
+                    "need n x d = {n} x {} points and {n} run counts, got {} values and {} counts",
+                    self.d,
+                    x.len(),
+                    runs.len()
+                ),
+            ));
+        }
+        for (i, (&k, &m)) in falls.iter().zip(runs).enumerate() {
+            if m == 0 || k > m {
+                return Err(Error::invalid(
+                    "falls",
+                    format!("trial {i}: need 0 <= falls <= runs and runs >= 1, got {k} of {m}"),
+                ));
+            }
+        }
+        let mut xu = Vec::with_capacity(x.len());
+        for p in x.chunks_exact(self.d) {
+            self.check_point("falls", p)?;
+            xu.extend(self.to_unit(p));
+        }
+        if xu != self.fall_xu || falls != self.fall_k.as_slice() || runs != self.fall_m.as_slice() {
+            self.fall_xu = xu;
+            self.fall_k = falls.to_vec();
+            self.fall_m = runs.to_vec();
+            self.classifier_current = false;
+        }
+        Ok(())
+    }
+
+    /// The fall model on the current fall data (fitted if needed); `None` without a link or
+    /// without fall data.
+    pub fn fall_model(&mut self) -> Result<Option<&GpClassifier>> {
+        if !self.classifier_current {
+            self.classifier = fall::fit(
+                &self.cfg.fall,
+                self.cfg.kernel,
+                &self.fall_xu,
+                &self.fall_k,
+                &self.fall_m,
+                self.d,
+                self.cfg.seed,
+            )?;
+            self.classifier_current = true;
+        }
+        Ok(self.classifier.as_ref())
+    }
+
+    /// `P(fall | x)` at points `x` (user units, row-major m × d); NaN without a fall model.
+    pub fn fall_probability(&mut self, x: &[f64]) -> Result<Vec<f64>> {
+        if !x.len().is_multiple_of(self.d) {
+            return Err(Error::invalid(
+                "X",
+                format!("length {} is not a multiple of d = {}", x.len(), self.d),
+            ));
+        }
+        for p in x.chunks_exact(self.d) {
+            if let Some(v) = p.iter().find(|v| !v.is_finite()) {
+                return Err(Error::invalid("X", format!("non-finite value {v}")));
+            }
+        }
+        let us: Vec<Vec<f64>> = x.chunks_exact(self.d).map(|p| self.to_unit(p)).collect();
+        let Some(clf) = self.fall_model()? else {
+            return Ok(vec![f64::NAN; us.len()]);
+        };
+        let mut ws = clf.workspace();
+        Ok(us.iter().map(|u| clf.prob(u, &mut ws)).collect())
     }
 
     /// The configuration.
@@ -710,6 +839,7 @@ impl Optimizer {
         }
         if self.init_used < self.init_points.len() {
             let u = self.init_points[self.init_used].clone();
+            let p_fall = self.fall_model()?.map(|c| c.prob(&u, &mut c.workspace()));
             let (mean, std, band95) = if self.n_obs() > 0 {
                 self.update_model_with(interrupt)?;
                 let gp = self.gp.as_ref().expect("model updated");
@@ -729,6 +859,7 @@ impl Optimizer {
                 std,
                 acquisition: f64::NAN,
                 band95,
+                p_fall,
             });
         }
         if self.n_obs() == 0 {
@@ -744,9 +875,12 @@ impl Optimizer {
                 std: f64::NAN,
                 acquisition: f64::NAN,
                 band95: (f64::NAN, f64::NAN),
+                p_fall: None,
             });
         }
         self.update_model_with(interrupt)?;
+        self.fall_model()?;
+        let clf = self.classifier.as_ref();
         let base = self.gp.as_ref().expect("model updated");
         let believer;
         let gp = if pending.is_empty() {
@@ -776,19 +910,37 @@ impl Optimizer {
         let exclude = self
             .deterministic()
             .then(|| Rng::from_stream(self.cfg.seed, STREAM_DUPLICATE + t as u64));
+        let shaping = clf.filter(|_| self.cfg.fall.shapes_search());
+        // The bound applies once some evaluated point meets it (from the start when safe
+        // points are known): before, every point is believed risky and the bound would only
+        // steer the search to the least risky corner, away from what the objective learned.
+        let fall_cfg = match (shaping, self.cfg.fall.max_risk) {
+            (Some(c), Some(r)) if self.cfg.safe_points.is_empty() => {
+                let mut ws = c.workspace();
+                let met = self
+                    .fall_xu
+                    .chunks_exact(self.d)
+                    .any(|u| c.prob(u, &mut ws) <= r);
+                FallConfig {
+                    max_risk: met.then_some(r),
+                    ..self.cfg.fall.clone()
+                }
+            }
+            _ => self.cfg.fall.clone(),
+        };
         let (u, acq) = optimize_acquisition(
-            gp,
-            &self.cfg.acquisition,
-            &ctx,
+            GpAcquisition::new(gp, &self.cfg.acquisition, ctx),
             &self.cfg.inner,
             best_obs,
             exclude,
+            shaping.map(|c| (c, &fall_cfg)),
             interrupt,
         )?;
         let kappa = self.cfg.acquisition.kappa(&ctx);
         let mut ws = gp.workspace();
         let (mu, var) = gp.predict_one(&u, &mut ws);
         let (mean, std, band95) = self.user_prediction(mu, var);
+        let p_fall = clf.map(|c| c.prob(&u, &mut c.workspace()));
         Ok(Suggestion {
             x: self.to_user(&u),
             source: Source::Bo,
@@ -797,6 +949,7 @@ impl Optimizer {
             std,
             acquisition: acq,
             band95,
+            p_fall,
         })
     }
 
@@ -857,28 +1010,66 @@ impl Optimizer {
     }
 
     /// The evaluated point with the lowest posterior mean (fits the model if needed); for a
-    /// deterministic objective ([`Optimizer::deterministic`]) the best observed point.
+    /// deterministic objective ([`Optimizer::deterministic`]) the best observed point. With
+    /// a fall model, only points with `P(fall) <= FallConfig::recommend_risk` compete; if
+    /// there is none, the point of lowest `P(fall)`.
     pub fn recommend(&mut self) -> Result<Recommendation> {
         if self.n_obs() == 0 {
             return Err(Error::invalid("recommend", "no observations yet"));
         }
         self.update_model()?;
+        self.fall_model()?;
         let gp = self.gp.as_ref().expect("model updated");
+        let d = self.d;
+        let p_fall: Vec<f64> = match &self.classifier {
+            Some(c) => {
+                let mut ws = c.workspace();
+                self.xu
+                    .chunks_exact(d)
+                    .map(|u| c.prob(u, &mut ws))
+                    .collect()
+            }
+            None => vec![f64::NAN; self.y.len()],
+        };
+        let allowed: Vec<usize> = if self.classifier.is_some() {
+            let r = self.cfg.fall.recommend_risk;
+            let ok: Vec<usize> = (0..self.y.len()).filter(|&i| p_fall[i] <= r).collect();
+            if ok.is_empty() {
+                let safest = (0..self.y.len())
+                    .min_by(|&a, &b| p_fall[a].total_cmp(&p_fall[b]))
+                    .expect("at least one observation");
+                vec![safest]
+            } else {
+                ok
+            }
+        } else {
+            (0..self.y.len()).collect()
+        };
+        let mut ws = gp.workspace();
         let i = if self.deterministic() {
-            (0..self.y.len())
+            allowed
+                .iter()
+                .copied()
                 .min_by(|&a, &b| self.y[a].total_cmp(&self.y[b]))
                 .expect("at least one observation")
         } else {
-            self.best_posterior_mean(gp).0
+            let means: Vec<f64> = allowed
+                .iter()
+                .map(|&i| gp.predict_mean(&self.xu[i * d..(i + 1) * d], &mut ws))
+                .collect();
+            let k = (0..allowed.len())
+                .min_by(|&a, &b| means[a].total_cmp(&means[b]))
+                .expect("at least one observation");
+            allowed[k]
         };
-        let mut ws = gp.workspace();
-        let (mu, var) = gp.predict_one(&self.xu[i * self.d..(i + 1) * self.d], &mut ws);
+        let (mu, var) = gp.predict_one(&self.xu[i * d..(i + 1) * d], &mut ws);
         let (mean, std) = self.transform.inverse_normal(mu, var.max(0.0).sqrt());
         Ok(Recommendation {
-            x: self.to_user(&self.xu[i * self.d..(i + 1) * self.d]),
+            x: self.to_user(&self.xu[i * d..(i + 1) * d]),
             mean,
             std,
             index: i,
+            p_fall: self.classifier.as_ref().map(|_| p_fall[i]),
         })
     }
 
@@ -944,14 +1135,14 @@ impl Optimizer {
 /// [`DuplicateFilter`] accepts is taken; if it accepts none, a uniform random point from
 /// `exclude`'s generator (scored for the report).
 fn optimize_acquisition(
-    gp: &GaussianProcess,
-    acq: &Acquisition,
-    ctx: &AcqContext,
+    base: GpAcquisition<'_, Acquisition>,
     inner: &InnerOptions,
     best_obs: Option<&[f64]>,
     exclude: Option<Rng>,
+    falls: Option<(&GpClassifier, &FallConfig)>,
     interrupt: &dyn Interrupt,
 ) -> Result<(Vec<f64>, f64)> {
+    let (gp, acq, ctx) = (base.gp, base.acquisition, &base.ctx);
     let d = gp.dim();
     let unit = vec![(0.0, 1.0); d];
     let search = AcquisitionOptimizer::new()
@@ -960,7 +1151,18 @@ fn optimize_acquisition(
         .lbfgs_max_iter(inner.lbfgs_max_iter)
         .parallel(gp.n() >= PAR_LBFGS_MIN_N);
     let extra: Vec<&[f64]> = best_obs.into_iter().collect();
-    let candidates = search.minimize_acquisition(gp, acq, *ctx, &unit, &extra, interrupt)?;
+    let candidates = match falls {
+        None => search.minimize(&base, &unit, &extra, interrupt)?,
+        Some((classifier, cfg)) => {
+            let obj = FallAware {
+                base: GpAcquisition::new(gp, acq, *ctx),
+                classifier,
+                weight: cfg.weight,
+                max_risk: cfg.max_risk,
+            };
+            search.minimize(&obj, &unit, &extra, interrupt)?
+        }
+    };
     let Some(mut rng) = exclude else {
         return Ok(candidates.into_best());
     };

@@ -27,7 +27,9 @@
 use crate::acquisition::{self, Acquisition};
 use crate::design::Design;
 use crate::error::{Error, Result};
+use crate::fall::FallConfig;
 use crate::gp::LogNormalPrior;
+use crate::gp::classifier::Link;
 use crate::kernel::KernelKind;
 use crate::optimizer::{LOW_NOISE_PRIOR, OptimizerConfig};
 use crate::transform::OutputTransform;
@@ -148,6 +150,31 @@ settings! {
     /// for a noise std of a few percent of the spread) or `[median, log_std]`.
     /// (default: `None`)
     noise_prior: Option<PriorSpec> = None, accepts "None, \"low\" or [median > 0, log_std > 0]";
+    /// The model of `P(fall | x)` fitted on the trials that report falls (`tell(...,
+    /// falls=(k, m))`): a binomial GP classifier with the logit (`"gp-logit"`) or probit
+    /// (`"gp-probit"`) link, or `"none"` (falls are recorded, not modelled). Trials without
+    /// fall counts are left out of it; without any, it is not used. (default: `"gp-logit"`)
+    fall_model: String = "gp-logit".into(), accepts "one of gp-logit, gp-probit, none";
+    /// Weight the acquisition by `P(no fall | x)` (constrained improvement); applies to
+    /// `"ei"` and `"pi"`. `None`: on for those, off for `"gp-ucb"`/`"ucb"`. (default: `None`)
+    fall_weight: Option<bool> = None, accepts "None, true or false";
+    /// Propose only points with `P(fall | x) <= max_fall_risk`, `P(fall | x)` the probability
+    /// that one run at `x` falls (a trial of `m` runs falls in one of them with about `1 - (1
+    /// - p)^m`). The bound applies once some evaluated point meets it (from the first trial
+    /// with `safe_points`); where the search
+    /// finds no point that does, it proposes the least risky one it found. `None`: no bound.
+    /// (default: `None`)
+    max_fall_risk: Option<f64> = None, accepts "None or a probability with 0 < p < 1";
+    /// `P(fall)` the fall model presumes far from every trial, held fixed (a pessimistic value
+    /// such as 0.9 makes the region `max_fall_risk` allows grow outward from the trials that
+    /// walked: the safe start). `None`: fitted with the model. (default: `None`)
+    fall_prior_risk: Option<f64> = None, accepts "None or a probability with 0 < p < 1";
+    /// The recommendation is the evaluated point of best posterior mean among those whose
+    /// `P(fall)` is at most this (the least risky point if none is). (default: `0.1`)
+    recommend_fall_risk: f64 = 0.1, accepts "a probability with 0 < p <= 1";
+    /// Points known to be safe (e.g. gaits known to walk), user units, evaluated first,
+    /// before the `n_init` initial-design points. (default: `None`)
+    safe_points: Option<Vec<Vec<f64>>> = None, accepts "None or a list of points (lists of d numbers)";
 }
 
 /// The field named `name`, or an error listing the known ones.
@@ -312,6 +339,37 @@ impl Settings {
                     prior_pair("noise_prior", p, &["low"])?;
                 }
             }
+            "fall_model" => choice(
+                "fall_model",
+                &mut self.fall_model,
+                &["gp-logit", "gp-probit", "none"],
+            )?,
+            "max_fall_risk" => {
+                if let Some(p) = self.max_fall_risk {
+                    num("max_fall_risk", p > 0.0 && p < 1.0, p)?;
+                }
+            }
+            "fall_prior_risk" => {
+                if let Some(p) = self.fall_prior_risk {
+                    num("fall_prior_risk", p > 0.0 && p < 1.0, p)?;
+                }
+            }
+            "recommend_fall_risk" => num(
+                "recommend_fall_risk",
+                self.recommend_fall_risk > 0.0 && self.recommend_fall_risk <= 1.0,
+                self.recommend_fall_risk,
+            )?,
+            "safe_points" => {
+                if let Some(v) = self
+                    .safe_points
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .find(|v| !v.is_finite())
+                {
+                    num("safe_points", false, *v)?;
+                }
+            }
             _ => {}
         }
         Ok(())
@@ -323,6 +381,15 @@ impl Settings {
             return Err(Error::invalid(
                 "kappa",
                 "acquisition \"ucb\" needs a fixed kappa (or use \"gp-ucb\" for the schedule)",
+            ));
+        }
+        if self.fall_weight == Some(true) && !matches!(self.acquisition.as_str(), "ei" | "pi") {
+            return Err(Error::invalid(
+                "fall_weight",
+                format!(
+                    "applies only to acquisition \"ei\" or \"pi\", not {:?}",
+                    self.acquisition
+                ),
             ));
         }
         if self.kappa_scale.is_some() && self.acquisition != "gp-ucb" {
@@ -365,6 +432,10 @@ impl Settings {
         let mut s = Settings::default();
         if version < 2 && !map.contains_key("output_transform") {
             s.output_transform = "log-tail".into();
+        }
+        if !map.contains_key("fall_model") {
+            // Written before the fall model existed: falls were recorded, not modelled.
+            s.fall_model = "none".into();
         }
         for (k, v) in map {
             s.set(k, v)?;
@@ -421,6 +492,19 @@ impl Settings {
             Some(PriorSpec::Named(_)) => Some(LOW_NOISE_PRIOR),
             Some(PriorSpec::Pair(v)) => Some(LogNormalPrior::with_median(v[0], v[1])),
         };
+        let improvement = matches!(s.acquisition.as_str(), "ei" | "pi");
+        cfg.fall = FallConfig {
+            link: match s.fall_model.as_str() {
+                "gp-logit" => Some(Link::Logit),
+                "gp-probit" => Some(Link::Probit),
+                _ => None,
+            },
+            weight: s.fall_weight.unwrap_or(improvement),
+            max_risk: s.max_fall_risk,
+            prior_risk: s.fall_prior_risk,
+            recommend_risk: s.recommend_fall_risk,
+        };
+        cfg.safe_points = s.safe_points.clone().unwrap_or_default();
         Ok(cfg)
     }
 

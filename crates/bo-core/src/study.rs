@@ -233,6 +233,7 @@ impl Study {
             for id in &open {
                 pending.extend_from_slice(&self.ledger.get(*id)?.x);
             }
+            self.sync_falls()?;
             let s = self.opt.ask(&pending)?;
             let source = match s.source {
                 Source::Init => TrialSource::Init,
@@ -533,7 +534,24 @@ impl Study {
                 "no observations yet; tell at least one result first",
             ));
         }
+        self.sync_falls()?;
         self.opt.recommend()
+    }
+
+    /// Hand the fall data of the ledger to the optimizer's fall model.
+    fn sync_falls(&mut self) -> Result<()> {
+        if self.settings.fall_model == "none" {
+            return Ok(());
+        }
+        let (x, k, m) = self.fall_data();
+        self.opt.set_fall_data(&x, &k, &m)
+    }
+
+    /// `P(fall | x)` of the fall model at the row-major points `x` (m × d, user units); NaN
+    /// without a fall model or before any trial reported falls.
+    pub fn fall_probability(&mut self, x: &[f64]) -> Result<Vec<f64>> {
+        self.sync_falls()?;
+        self.opt.fall_probability(x)
     }
 
     /// Posterior mean and std (user units) at the row-major points `x` (m × d).

@@ -339,7 +339,8 @@ impl PyStudy {
     }
 
     /// `n` trials: a list of dicts `id`, `x`, `source`, `info` (the suggestion: `kappa`,
-    /// `mean`, `std`, `acquisition`, `lower95`, `upper95`; `None` for a trial offered again)
+    /// `mean`, `std`, `acquisition`, `lower95`, `upper95`, and `p_fall` with a fall model;
+    /// `None` for a trial offered again)
     /// and `state` (the optimizer state to journal; `None` if there is nothing new).
     fn ask<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let inner = &mut self.inner;
@@ -359,6 +360,9 @@ impl PyStudy {
                     info.set_item("acquisition", s.acquisition)?;
                     info.set_item("lower95", s.band95.0)?;
                     info.set_item("upper95", s.band95.1)?;
+                    if let Some(p) = s.p_fall {
+                        info.set_item("p_fall", p)?;
+                    }
                     d.set_item("info", info)?;
                 }
                 None => d.set_item("info", py.None())?,
@@ -498,6 +502,21 @@ impl PyStudy {
         let inner = &mut self.inner;
         let r = py.detach(|| inner.recommend()).map_err(to_py_err)?;
         Ok((PyArray1::from_vec(py, r.x), r.mean, r.std))
+    }
+
+    /// `P(fall | x)` of the fall model at points X (m, d); NaN without a fall model or fall
+    /// data.
+    fn fall_probability<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let xs = rows(&x, self.inner.dim(), "X")?;
+        let inner = &mut self.inner;
+        let p = py
+            .detach(|| inner.fall_probability(&xs))
+            .map_err(to_py_err)?;
+        Ok(PyArray1::from_vec(py, p))
     }
 
     /// Posterior mean and std (user units) at points X (m, d).

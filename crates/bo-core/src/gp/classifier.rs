@@ -200,8 +200,16 @@ impl Link {
         }
     }
 
+    /// `d log g(t) / dt`: `σ(−t)` or `φ(t)/Φ(t)`, accurate where `g(t)` underflows.
+    pub fn dlog_response(self, t: f64) -> f64 {
+        match self {
+            Link::Logit => logistic(-t).0,
+            Link::Probit => crate::special::dlog_norm_cdf(t),
+        }
+    }
+
     /// The inverse response `g⁻¹(p)` for `0 < p < 1`.
-    fn inverse_response(self, p: f64) -> f64 {
+    pub fn inverse_response(self, p: f64) -> f64 {
         match self {
             Link::Logit => (p / (1.0 - p)).ln(),
             Link::Probit => norm_quantile(p),
@@ -573,6 +581,16 @@ pub enum BiasMode {
     /// for the probit), so that the prior predictive probability, the model's answer far from
     /// all data, is `p̂` for every `s_f²`.
     BaseRate,
+    /// Tied the same way to a given probability `p` (`0 < p < 1`) instead of `p̂`: far from
+    /// all data the model answers `p` (e.g. a pessimistic prior for a safe start).
+    Rate(f64),
+}
+
+impl BiasMode {
+    /// Whether the bias follows `s_f²` ([`BiasMode::BaseRate`], [`BiasMode::Rate`]).
+    fn matched(self) -> bool {
+        matches!(self, BiasMode::BaseRate | BiasMode::Rate(_))
+    }
 }
 
 /// Options of [`GpClassifier::optimize_hyperparameters`].
@@ -1291,7 +1309,10 @@ impl<'a> Objective<'a> {
             data: clf.data(),
             prior,
             bias_mode,
-            q: clf.link.inverse_response(clf.base_rate()),
+            q: match bias_mode {
+                BiasMode::Rate(p) => clf.link.inverse_response(p),
+                _ => clf.link.inverse_response(clf.base_rate()),
+            },
             lap,
             scratch: GradScratch::new(n, clf.d),
         }
@@ -1303,7 +1324,7 @@ impl<'a> Objective<'a> {
         match self.bias_mode {
             BiasMode::Learned => (theta[d + 1], 0.0),
             BiasMode::Fixed(b) => (b, 0.0),
-            BiasMode::BaseRate => {
+            BiasMode::BaseRate | BiasMode::Rate(_) => {
                 let c2 = self.link.c2();
                 let sf2 = theta[d].exp();
                 let s = (1.0 + c2 * sf2).sqrt();
@@ -1334,7 +1355,7 @@ impl<'a> Objective<'a> {
         match self.bias_mode {
             BiasMode::Learned => {}
             BiasMode::Fixed(_) => grad[d + 1] = 0.0,
-            BiasMode::BaseRate => {
+            BiasMode::BaseRate | BiasMode::Rate(_) => {
                 grad[d] += grad[d + 1] * dbias;
                 grad[d + 1] = 0.0;
             }
@@ -1629,6 +1650,14 @@ impl GpClassifier {
                 format!("a fixed bias must be finite, got {b}"),
             ));
         }
+        if let BiasMode::Rate(p) = opts.bias
+            && !(p > 0.0 && p < 1.0)
+        {
+            return Err(Error::invalid(
+                "bias",
+                format!("a prior rate must satisfy 0 < p < 1, got {p}"),
+            ));
+        }
         let d = self.d;
         let lg = |(a, b): (f64, f64)| (a.ln(), b.ln());
         let mut bounds = vec![lg(opts.bounds.lengthscale); d];
@@ -1637,9 +1666,12 @@ impl GpClassifier {
             BiasMode::Learned => opts.bounds.bias,
             BiasMode::Fixed(b) => (b, b),
             // The entry is unused (the bias follows s_f²); pin it.
-            BiasMode::BaseRate => (0.0, 0.0),
+            BiasMode::BaseRate | BiasMode::Rate(_) => (0.0, 0.0),
         });
-        let q = self.link.inverse_response(self.base_rate());
+        let q = match opts.bias {
+            BiasMode::Rate(p) => self.link.inverse_response(p),
+            _ => self.link.inverse_response(self.base_rate()),
+        };
         let c2 = self.link.c2();
         let matched_bias = |log_sf2: f64| q * (1.0 + c2 * log_sf2.exp()).sqrt();
         let warm: Vec<f64> = self
@@ -1702,7 +1734,7 @@ impl GpClassifier {
             match res {
                 Ok(r) => {
                     let mut theta = r.x;
-                    if opts.bias == BiasMode::BaseRate {
+                    if opts.bias.matched() {
                         theta[d + 1] = matched_bias(theta[d]);
                     }
                     ClassifierRestart {
