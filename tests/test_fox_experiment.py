@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -74,6 +75,55 @@ def test_resume_continues_like_an_uninterrupted_run(tmp_path):
     for u, v in zip(ta, tb):
         assert np.allclose(u.x, v.x, rtol=0, atol=1e-9)
         assert u.y == v.y
+
+
+def test_run_bo_refuses_an_unknown_strategy_or_setting():
+    with pytest.raises(ValueError, match=r"strategy: .*'walk-safely'"):
+        exp.run_bo(evals=1, seed=0, strategy="walk-safely")
+    with pytest.raises(ValueError, match=r"settings: .*'kapa'"):
+        exp.run_bo(evals=1, seed=0, settings={"kapa": 1.0})
+
+
+def test_run_bo_settings_win_over_its_own_and_must_match_on_resume(tmp_path):
+    j = tmp_path / "j.jsonl"
+    opt, _ = exp.run_bo(evals=1, seed=0, journal=j, settings={"kappa_scale": 0.5})
+    assert opt.kappa_scale == 0.5 and exp.run_bo(evals=1, seed=0)[0].kappa_scale == exp.KAPPA_SCALE
+    opt.close()
+    with pytest.raises(ValueError, match="kappa_scale"):
+        exp.run_bo(evals=2, seed=0, journal=j, settings={"kappa_scale": 0.7})
+
+
+def test_report_falls_tells_the_falls_and_changes_nothing_else(tmp_path):
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    lines: list[str] = []
+    exp.run_bo(evals=2, seed=0, journal=a, progress=lines.append)
+    exp.run_bo(evals=2, seed=0, journal=b, report_falls=True)
+    ta, tb = read_journal(a).in_tell_order, read_journal(b).in_tell_order
+    assert [t.falls for t in ta] == [None, None]
+    assert [t.falls for t in tb] == [(t.info["falls"], 3) for t in ta]
+    assert [(t.x, t.y, t.info["runs"]) for t in ta] == [(t.x, t.y, t.info["runs"]) for t in tb]
+    pattern = (
+        r"eval   [12]/2 \[ init\]  speed +-?\d\.\d{3} m/s  best +-?\d\.\d{3} m/s  "
+        r"(walked|fell [123]/3)  \(\d+\.\d\d s\)"
+    )
+    assert len(lines) == 2 and all(re.fullmatch(pattern, line) for line in lines), lines
+
+
+def test_a_gait_without_a_valid_criterion_is_a_failed_trial_with_its_record(tmp_path):
+    # Seed 0's first random gait falls: no energy, a failed trial that keeps its details.
+    j = tmp_path / "j.jsonl"
+    _, recs = exp.run_bo(evals=1, seed=0, criterion="energy", journal=j)
+    (t,) = read_journal(j).in_tell_order
+    assert recs[0]["status"] == t.status == "failed" and t.reason == "energy: gait fell"
+    assert t.info["falls"] > 0 and len(t.info["runs"]) == 3
+
+
+def test_a_simulator_error_stops_the_run_and_leaves_the_trial_pending(tmp_path):
+    j = tmp_path / "j.jsonl"
+    with pytest.raises(ValueError, match="no_such"):
+        exp.run_bo(evals=3, seed=0, journal=j, options={"no_such": 1})
+    c = read_journal(j)
+    assert [t.status for t in c.trials] == ["pending"] and not c.in_tell_order
 
 
 def test_criterion_refit_uses_no_new_simulation(tmp_path, monkeypatch):

@@ -15,7 +15,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from gaitbo._bayesopt import (
 )
 from gaitbo._result import OptimizeResult
 
-__all__ = ["minimize", "DaemonThreadExecutor", "InlineExecutor"]
+__all__ = ["minimize", "DaemonThreadExecutor", "InlineExecutor", "Outcome"]
 
 #: How often (seconds) the loop wakes up while waiting, so Ctrl-C stays prompt.
 _SLICE = 0.2
@@ -79,23 +79,48 @@ class _BadReturn:
         self.message = message
 
 
-def call_objective(fun: Callable[..., Any], x: np.ndarray) -> tuple[Any, dict[str, Any], Any]:
-    """Evaluate ``fun(x)``: ``(value or None if failed, info, failure reason)``.
+class Outcome(NamedTuple):
+    """What an objective may return to say exactly how its trial is recorded.
 
-    ``fun`` returns a number (a 0-d or one-element array counts), or ``(number, info_dict)``;
-    ``info_dict["falls"] = (k, m)`` reports that k of the trial's m runs fell. An exception
-    or a NaN/inf value is a failed trial. Any other return value gives a :class:`_BadReturn`
-    in place of the reason.
+    ``value``: the measured number, or ``None`` for a failed trial (handled by ``on_error``)
+    with ``reason`` (a string, journaled); ``info``: other measured criteria, journaled as
+    given (no key is special, unlike the ``(number, info_dict)`` form); ``falls``: ``(k, m)``,
+    k of the trial's m runs fell, or ``None`` (nothing reported).
+    """
+
+    value: Any
+    info: Mapping[str, Any] = {}
+    falls: tuple[int, int] | None = None
+    reason: str | None = None
+
+
+def call_objective(fun: Callable[..., Any], x: np.ndarray, catch: bool = True) -> tuple:
+    """Evaluate ``fun(x)``: ``(value or None if failed, info, failure reason, falls)``.
+
+    ``fun`` returns a number (a 0-d or one-element array counts), ``(number, info_dict)``
+    (``info_dict["falls"] = (k, m)`` reports that k of the trial's m runs fell) or an
+    :class:`Outcome`. A NaN/inf value is a failed trial, and so is an exception (with
+    ``catch=False`` the exception propagates instead). Any other return value gives a
+    :class:`_BadReturn` in place of the reason.
     """
     try:
         out = fun(x)
     except (KeyboardInterrupt, SystemExit):
         raise
     except Exception as exc:  # a failed trial, recorded with its reason
-        return None, {}, f"{type(exc).__name__}: {exc}"
+        if not catch:
+            raise
+        return None, {}, f"{type(exc).__name__}: {exc}", None
     info: dict[str, Any] = {}
-    if isinstance(out, tuple) and len(out) == 2 and isinstance(out[1], Mapping):
+    falls = None
+    reason = None
+    if isinstance(out, Outcome):
+        out, info, falls, reason = out.value, dict(out.info), out.falls, out.reason
+        if out is None:
+            return None, info, reason or "objective reported a failed trial", falls
+    elif isinstance(out, tuple) and len(out) == 2 and isinstance(out[1], Mapping):
         out, info = out[0], dict(out[1])
+        falls = info.pop("falls", None)
     try:
         value = as_value(out, "objective")
     except TypeError as exc:
@@ -103,26 +128,33 @@ def call_objective(fun: Callable[..., Any], x: np.ndarray) -> tuple[Any, dict[st
             None,
             info,
             _BadReturn(f"{exc} (return a number, or (number, info_dict)); the trial stays pending"),
+            falls,
         )
     if not math.isfinite(value):
-        return None, info, f"objective returned non-finite value {value!r}"
-    return value, info, None
+        return None, info, reason or f"objective returned non-finite value {value!r}", falls
+    return value, info, None, falls
 
 
-def _evaluate(fun: Callable[..., Any], x: np.ndarray, trial: int, attempt: int) -> tuple:
-    """Run on the worker: ``(value or None, info, reason, seconds)``.
+def _evaluate(
+    fun: Callable[..., Any], x: np.ndarray, trial: int | None, attempt: int, catch: bool = True
+) -> tuple:
+    """Run on the worker: ``(value or None, info, reason, falls, seconds)``.
 
     Exceptions of the objective become a failure reason *here*, so they need not be picklable
-    and cannot be confused with a lost worker. ``trial`` and ``attempt`` make every
-    submission unique (Dask caches "pure" tasks by their arguments: a retry must not be
-    answered from the failed attempt).
+    and cannot be confused with a lost worker (with ``catch=False`` the exception itself is
+    handed back, as reason ``("raise", exc)``, for the loop to raise). ``trial`` and
+    ``attempt`` make every submission unique (Dask caches "pure" tasks by their arguments: a
+    retry must not be answered from the failed attempt).
     """
     del trial, attempt
     t0 = time.perf_counter()
-    value, info, reason = call_objective(fun, np.asarray(x, dtype=float))
+    try:
+        value, info, reason, falls = call_objective(fun, np.asarray(x, dtype=float), catch)
+    except Exception as exc:  # only with catch=False
+        return None, {}, ("raise", exc), None, time.perf_counter() - t0
     if isinstance(reason, _BadReturn):
         reason = ("bad-return", reason.message)
-    return value, info, reason, time.perf_counter() - t0
+    return value, info, reason, falls, time.perf_counter() - t0
 
 
 def _check_options(n_evals: Any, batch_size: Any, executor: Any, timeout: Any, max_retries: Any):
@@ -155,7 +187,7 @@ class _Flight:
 
     __slots__ = ("x", "tid", "attempt", "submitted")
 
-    def __init__(self, x: np.ndarray, tid: int, attempt: int) -> None:
+    def __init__(self, x: np.ndarray, tid: int | None, attempt: int) -> None:
         self.x, self.tid, self.attempt = x, tid, attempt
         self.submitted = time.monotonic()
 
@@ -190,6 +222,8 @@ def run_loop(
     executor: cf.Executor | None = None,
     timeout: float | None = None,
     max_retries: int = 1,
+    ask: Callable[[], Any] | None = None,
+    catch: bool = True,
 ) -> OptimizeResult:
     """Evaluate ``fun`` on trials of ``opt`` until it holds ``n_evals`` finished evaluations.
 
@@ -204,7 +238,13 @@ def run_loop(
     refuses new work the run stops with ``RuntimeError``. In every stop (these, Ctrl-C), the
     trials in flight stay pending in the journal and are evaluated first on resume.
     ``callback(partial_result)`` returning ``True`` stops the run.
+
+    ``ask()`` gives the next point to evaluate (default ``opt.ask``): a :class:`Trial` is told
+    by its id, a plain array by its point (a user-supplied trial, see :meth:`BayesOpt.tell`).
+    ``catch=False`` lets an exception of ``fun`` stop the run at once (the trial stays
+    pending), for objectives that report their failed trials as an :class:`Outcome`.
     """
+    next_point = opt.ask if ask is None else ask
     if executor is None:
         ex: cf.Executor = (
             InlineExecutor() if batch_size == 1 and timeout is None else (DaemonThreadExecutor())
@@ -216,9 +256,9 @@ def run_loop(
     stopped = False
     best = math.inf
 
-    def submit(x: np.ndarray, tid: int, attempt: int) -> None:
+    def submit(x: np.ndarray, tid: int | None, attempt: int) -> None:
         try:
-            fut = ex.submit(_evaluate, fun, np.asarray(x), tid, attempt)
+            fut = ex.submit(_evaluate, fun, np.asarray(x), tid, attempt, catch)
         except Exception as exc:
             raise RuntimeError(
                 f"executor {ex!r} refused trial {tid} ({type(exc).__name__}: {exc}); "
@@ -227,10 +267,14 @@ def run_loop(
             ) from exc
         inflight[fut] = _Flight(x, tid, attempt)
 
-    def record(fl: _Flight, value: Any, info: dict, reason: Any, dt: float | None) -> None:
+    def record(
+        fl: _Flight, value: Any, info: dict, reason: Any, falls: Any, dt: float | None
+    ) -> None:
         nonlocal best
         if isinstance(reason, tuple) and reason[:1] == ("bad-return",):
             raise TypeError(f"trial {fl.tid}: {reason[1]}")
+        if isinstance(reason, tuple) and reason[:1] == ("raise",):
+            raise reason[1]
         for h in reversed(opt.history):
             if h.get("id") == fl.tid:
                 h["eval_time"] = dt
@@ -239,14 +283,13 @@ def run_loop(
                 break
         if fl.attempt and info is not None:
             info = dict(info, attempts=fl.attempt + 1)
-        info = dict(info or {})
-        falls = info.pop("falls", None)
         opt.tell(
+            fl.x if fl.tid is None else None,
+            value,
             id=fl.tid,
-            y=value,
             failed=value is None,
             reason=reason,
-            info=info,
+            info=dict(info or {}),
             duration=dt,
             falls=None if falls is None else tuple(falls),
         )
@@ -264,8 +307,8 @@ def run_loop(
                 and len(inflight) < batch_size
                 and opt.n_evaluated + len(inflight) < n_evals
             ):
-                trial = opt.ask()
-                submit(trial, trial.id, 0)
+                trial = next_point()
+                submit(trial, getattr(trial, "id", None), 0)
             if not inflight:
                 break
             wait_for = None
@@ -275,11 +318,11 @@ def run_loop(
             slice_ = _SLICE if wait_for is None else min(wait_for, _SLICE)
             done, _ = cf.wait(list(inflight), timeout=slice_, return_when=cf.FIRST_COMPLETED)
             now = time.monotonic()
-            finished: list[tuple[_Flight, Any, dict, Any, float | None]] = []
+            finished: list[tuple[_Flight, Any, dict, Any, Any, float | None]] = []
             for fut in done:
                 fl = inflight.pop(fut)
                 try:
-                    value, info, reason, dt = fut.result()
+                    value, info, reason, falls, dt = fut.result()
                 except Exception as exc:  # the objective's own errors never get here
                     if not _is_lost(exc):
                         raise RuntimeError(
@@ -293,18 +336,18 @@ def run_loop(
                         submit(fl.x, fl.tid, fl.attempt + 1)
                         continue
                     reason = f"evaluation lost {fl.attempt + 1} time(s); last error {why}"
-                    finished.append((fl, None, {}, reason, None))
+                    finished.append((fl, None, {}, reason, None, None))
                     continue
-                finished.append((fl, value, info, reason, dt))
+                finished.append((fl, value, info, reason, falls, dt))
             if timeout is not None:
                 for fut, fl in list(inflight.items()):
                     if now - fl.submitted >= timeout:
                         fut.cancel()
                         del inflight[fut]
                         reason = f"timeout: no result after {timeout:g} s"
-                        finished.append((fl, None, {}, reason, now - fl.submitted))
-            for fl, value, info, reason, dt in finished:
-                record(fl, value, info, reason, dt)
+                        finished.append((fl, None, {}, reason, None, now - fl.submitted))
+            for fl, value, info, reason, falls, dt in finished:
+                record(fl, value, info, reason, falls, dt)
                 if (
                     callback is not None
                     and not stopped

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from gaitbo import fox
-from gaitbo._bayesopt import BayesOpt
+from gaitbo._bayesopt import SETTINGS, BayesOpt
+from gaitbo._minimize import Outcome, run_loop
 from gaitbo.journal import read_journal
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "LENGTHSCALE_PRIOR",
     "DIRECT_EVALS_PER_DIM",
     "LBFGS_STARTS",
+    "STRATEGIES",
     "add_parser",
     "check_gait",
     "criterion_value",
@@ -211,6 +213,12 @@ def journal_records(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     ]
 
 
+STRATEGIES = ("paper",)
+"""Gait-search strategies of :func:`run_bo`: ``"paper"``, GP-UCB on eq. 13 with Fox's shipped
+settings (the paper's experiment 3). A strategy is a set of extra BayesOpt ``settings`` and
+whether the trials' falls are told to the optimizer (``report_falls``)."""
+
+
 def run_bo(
     *,
     evals: int,
@@ -231,6 +239,9 @@ def run_bo(
     initial_points: Any = None,
     hyperparameters: Sequence[float] | None = None,
     progress: Callable[[str], Any] | None = None,
+    strategy: str = "paper",
+    settings: dict[str, Any] | None = None,
+    report_falls: bool = False,
 ) -> tuple[BayesOpt, list[dict[str, Any]]]:
     """Bayesian optimization of Fox's gait, ``evals`` evaluations in total.
 
@@ -239,85 +250,127 @@ def run_bo(
     addition to the ``n_init`` random ones; ``hyperparameters``: log-hyperparameters of an
     earlier fitted model (Algorithm 1 line 2) used as the start of every MAP fit, instead of
     the default start and random restarts, until the fifth refit. With ``journal``, an
-    existing file is resumed (its settings win) and every evaluation is appended.
+    existing file is resumed (its settings win; ``settings`` that differ are refused) and
+    every evaluation is appended. ``strategy``: one of :data:`STRATEGIES` (default
+    ``"paper"``). ``settings``: further :class:`gaitbo.Config` settings, applied over the
+    ones above. ``report_falls``: tell the optimizer each trial's falls, ``(falls, runs)``
+    (default ``False``: the paper's optimizer sees only eq. 13). ``progress(line)`` receives
+    one line per evaluation. The evaluations run through :func:`gaitbo.minimize`'s loop.
 
     Returns the optimizer and one record per evaluation (``x``, ``y``, ``speed``, ``falls``,
     ``pred_mean``/``pred_std`` of eq. 13 before the evaluation, ``source``, criteria).
     """
-    opts = dict(options or {})
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy: unknown value {strategy!r}; expected one of {STRATEGIES}")
     if criterion not in CRITERIA:
         raise ValueError(f"criterion: unknown value {criterion!r}; expected one of {CRITERIA}")
-    records: list[dict[str, Any]] = []
+    extra = dict(settings or {})
+    unknown = sorted(set(extra) - set(SETTINGS))
+    if unknown:
+        raise ValueError(f"settings: unknown setting(s) {unknown}; expected names of gaitbo.Config")
+    own = {
+        "acquisition": acquisition,
+        "kappa": kappa,
+        "kappa_scale": kappa_scale,
+        "kernel": kernel,
+        "direct_evals_per_dim": direct_evals_per_dim,
+        "lbfgs_starts": lbfgs_starts,
+        "output_transform": output_transform,
+        "lengthscale_prior": lengthscale_prior,
+        "n_init": n_init,
+        "seed": seed,
+        "on_error": "penalize",
+    }
+    opt, records = _open_bo(journal, {**own, **extra}, extra, prior_data, hyperparameters)
+    loop = _FoxLoop(opt, records, evals, criterion, options, initial_points, report_falls, progress)
+    run_loop(opt, loop.objective, int(evals), ask=loop.ask, catch=False)
+    return opt, records
+
+
+def _open_bo(
+    journal: Any,
+    fresh: dict[str, Any],
+    extra: dict[str, Any],
+    prior_data: Any,
+    hyperparameters: Sequence[float] | None,
+) -> tuple[BayesOpt, list[dict[str, Any]]]:
+    """:func:`run_bo`'s optimizer and the records of the trials its journal already holds."""
     if journal is not None and os.path.exists(journal) and os.path.getsize(journal) > 0:
-        opt = BayesOpt.resume(journal)
         records = [r for r in journal_records(journal) if r["status"] in ("ok", "failed")]
-    else:
-        opt = BayesOpt(
-            fox.BOUNDS,
-            acquisition=acquisition,
-            kappa=kappa,
-            kappa_scale=kappa_scale,
-            kernel=kernel,
-            direct_evals_per_dim=direct_evals_per_dim,
-            lbfgs_starts=lbfgs_starts,
-            output_transform=output_transform,
-            lengthscale_prior=lengthscale_prior,
-            n_init=n_init,
-            seed=seed,
-            journal=journal,
-            names=fox.PARAMETER_NAMES,
-            on_error="penalize",
-            prior_data=prior_data,
-        )
-        if hyperparameters is not None:
-            # Algorithm 1 line 2: the old model's hyperparameters start the MAP fits; the
-            # periodic full refit adds random restarts again in case the hardware change
-            # moved the optimum far.
-            opt.warm_start(hyperparameters)
-    seed = opt.seed
-    queue = [] if initial_points is None else [np.asarray(p, float) for p in initial_points]
-    queue = queue[max(0, len(records)) :] if records else queue
-    best = max((r["speed"] for r in records), default=-math.inf)
-    while opt.n_evaluated < evals:
-        k = opt.n_evaluated
-        n_hist = len(opt.history)
-        if queue:
-            x = np.clip(queue.pop(0), fox.BOUNDS[:, 0], fox.BOUNDS[:, 1])
+        return BayesOpt.resume(journal, **extra), records
+    opt = BayesOpt(
+        fox.BOUNDS, journal=journal, names=fox.PARAMETER_NAMES, prior_data=prior_data, **fresh
+    )
+    if hyperparameters is not None:
+        # Algorithm 1 line 2: the old model's hyperparameters start the MAP fits; the
+        # periodic full refit adds random restarts again in case the hardware change
+        # moved the optimum far.
+        opt.warm_start(hyperparameters)
+    return opt, []
+
+
+class _FoxLoop:
+    """The Fox-specific parts of :func:`run_bo`'s evaluations: which gait comes next (the
+    ``initial_points`` first), its noise seed and prediction, its record and progress line.
+
+    ``ask`` and ``objective`` alternate (the loop's inline executor): ``ask`` leaves the
+    trial's index, source and prediction in ``now`` for the evaluation that follows.
+    """
+
+    def __init__(
+        self, opt, records, evals, criterion, options, initial_points, report_falls, progress
+    ) -> None:
+        self.opt, self.records, self.evals, self.criterion = opt, records, int(evals), criterion
+        self.options, self.report_falls = dict(options or {}), bool(report_falls)
+        self.progress: Callable[[str], Any] | None = progress
+        self.seed = opt.seed  # a resumed journal's seed wins
+        queue = [] if initial_points is None else [np.asarray(p, float) for p in initial_points]
+        self.queue = queue[len(records) :]
+        self.best = max((r["speed"] for r in records), default=-math.inf)
+        self.now: dict[str, Any] = {}
+
+    def ask(self) -> np.ndarray:
+        opt = self.opt
+        k, n_hist = opt.n_evaluated, len(opt.history)
+        if self.queue:
+            x = np.clip(self.queue.pop(0), fox.BOUNDS[:, 0], fox.BOUNDS[:, 1])
             mu, sd = opt.predict(x[None]) if opt.n_obs > 0 else ([math.nan], [math.nan])
-            pred, source = (float(mu[0]), float(sd[0])), "prior"
-        else:
-            x = opt.ask()
-            h = opt.history[-1] if len(opt.history) > n_hist else {}
-            m, s = h.get("mean"), h.get("std")
-            pred = (math.nan if m is None else float(m), math.nan if s is None else float(s))
-            source = h.get("source", "resumed")
+            self.now = {"k": k, "source": "prior", "pred": (float(mu[0]), float(sd[0]))}
+            return x
+        x = opt.ask()
+        h = opt.history[-1] if len(opt.history) > n_hist else {}
+        m, s = h.get("mean"), h.get("std")
+        pred = (math.nan if m is None else float(m), math.nan if s is None else float(s))
+        self.now = {"k": k, "source": h.get("source", "resumed"), "pred": pred}
+        return x
+
+    def objective(self, x: np.ndarray) -> Outcome:
+        k, source, pred = self.now["k"], self.now["source"], self.now["pred"]
+        crit = self.criterion
         t0 = time.perf_counter()
-        det = evaluate(x, seed, k, options=opts)
+        det = evaluate(x, self.seed, k, options=self.options)
         dt = time.perf_counter() - t0
-        value = criterion_value(det, criterion)
+        value = criterion_value(det, crit)
         speed = det["mean_velocity"]
-        info = dict(det, speed=speed, criterion=criterion, pred_mean=pred[0], pred_std=pred[1])
+        info = dict(det, speed=speed, criterion=crit, pred_mean=pred[0], pred_std=pred[1])
         info["source"] = source
-        opt.tell(
-            x,
-            value,
-            failed=value is None,
-            reason=None if value is not None else f"{criterion}: gait fell",
-            info=info,
-            duration=dt,
-        )
         rec = {"x": x.tolist(), "y": value, "status": "ok" if value is not None else "failed"}
         rec.update(info)
-        records.append(rec)
-        best = max(best, speed)
-        if progress is not None:
+        self.records.append(rec)
+        self.best = max(self.best, speed)
+        if self.progress is not None:
             state = "walked" if det["falls"] == 0 else f"fell {det['falls']}/3"
-            extra = "" if criterion == "speed" else f"  {criterion} {value}"
-            progress(
-                f"eval {k + 1:3d}/{evals} [{source:>5}]  speed {speed:6.3f} m/s  "
-                f"best {best:6.3f} m/s  {state}{extra}  ({dt:.2f} s)"
+            extra = "" if crit == "speed" else f"  {crit} {value}"
+            self.progress(
+                f"eval {k + 1:3d}/{self.evals} [{source:>5}]  speed {speed:6.3f} m/s  "
+                f"best {self.best:6.3f} m/s  {state}{extra}  ({dt:.2f} s)"
             )
-    return opt, records
+        return Outcome(
+            value,
+            info,
+            falls=(int(det["falls"]), len(det["runs"])) if self.report_falls else None,
+            reason=None if value is not None else f"{crit}: gait fell",
+        )
 
 
 def refit_journal(
