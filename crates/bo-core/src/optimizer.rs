@@ -36,7 +36,7 @@ use crate::transform::{FittedTransform, OutputTransform};
 
 /// Default [`OptimizerConfig::refit_growth`]: 0, a refit at every observation (with the
 /// default `refit_every = 1`). Measured on the 8-D stochastic LQR with the default settings
-/// (BENCHMARKS.md, "Refit schedule", 20 runs): mean regret 0.250 refitting at every step
+/// (BENCHMARKS.md, "Thinning the refits", 20 runs): mean regret 0.250 refitting at every step
 /// against 0.284 with 0.02 and 0.317 with 0.05, while the median step of a 200-evaluation run
 /// costs 15–18 ms either way (7–9 ms with 0.02–0.05): sample efficiency decides.
 pub const DEFAULT_REFIT_GROWTH: f64 = 0.0;
@@ -47,8 +47,8 @@ pub const DEFAULT_MIN_NOISE_VARIANCE: f64 = 1e-6;
 /// A [`OptimizerConfig::min_noise_variance`] at or below this declares the objective
 /// deterministic: [`Optimizer::recommend`] then returns the best *observed* point (an
 /// observation is the truth, nothing to average) and [`OutputTransform::Auto`] always uses
-/// the log-log tail (its squeeze hurts only by skewing noise; measured in BENCHMARKS.md,
-/// "Output transform").
+/// the log-log tail (its squeeze hurts only by skewing noise; docs/design/output-transform.md,
+/// "Deterministic objectives").
 pub const DETERMINISTIC_NOISE_VARIANCE: f64 = 1e-10;
 
 /// Length-scale prior of the MAP fit when the noise is estimated (the objective is not
@@ -58,9 +58,10 @@ pub const DETERMINISTIC_NOISE_VARIANCE: f64 = 1e-10;
 /// Why narrower than [`HyperPrior::default`]'s `N(log 0.5, 1²)`: with the noise variance free,
 /// the MAP fit can explain the variation along an input as noise and give that input a
 /// length-scale of 1–3 box widths, and GP-UCB then stops searching along it (noisy
-/// Hartmann-6, seeds 0–3: 1–4 of the 6 inputs at 1.05–2.7 after 200 evaluations; BENCHMARKS.md
-/// "Length-scale prior"). Under this prior a length-scale of one box width costs 2.9 nats of
-/// log prior against the median (0.24 under the wide one), 2.7 widths 9.6 nats (1.4).
+/// Hartmann-6, seeds 0–3: 1–4 of the 6 inputs at 1.05–2.7 after 200 evaluations;
+/// docs/design/priors.md, "The length-scale prior"). Under this prior a length-scale of one
+/// box width costs 2.9 nats of log prior against the median (0.24 under the wide one), 2.7
+/// widths 9.6 nats (1.4).
 /// Measured over 30 seeds against the wide prior: noisy Hartmann-6 median regret 0.089 vs
 /// 0.282 (runs above 0.5: 4 vs 12; below 0.1: 15 vs 3), the
 /// 8-D stochastic LQR 0.032 vs 0.045, noisy Six-hump camel and Hartmann-3 level or better,
@@ -83,8 +84,8 @@ pub const NOISY_LENGTHSCALE_PRIOR: LogNormalPrior = LogNormalPrior {
 /// and 0.16–0.44); after 100 points it recovered at std 0.3 but stayed below 3e-3 in 7 of
 /// 10 seeds at std 0.6. The model then interpolates the noise. Where the noise really is
 /// small it keeps the fit from calling structure noise: over 30 seeds of the peers protocol
-/// (noise std 5 % of the function's median above its minimum; BENCHMARKS.md, "Declared low
-/// noise") noisy Rastrigin-4 ended at a median regret of 7.6 against the default's 17.3
+/// (noise std 5 % of the function's median above its minimum; docs/design/priors.md, "The
+/// noise prior") noisy Rastrigin-4 ended at a median regret of 7.6 against the default's 17.3
 /// (lower in 26 of 30 seeds), noisy Branin at 0.032 against 0.106.
 pub const LOW_NOISE_PRIOR: LogNormalPrior = LogNormalPrior {
     mean: -6.907_755_278_982_137, // ln 1e-3 (f64), as `LogNormalPrior::with_median(1e-3, 0.5)`
@@ -174,7 +175,7 @@ pub struct OptimizerConfig {
     /// default keeps a noise floor of 0.1 % of the output's standard deviation, safe for
     /// measured (noisy) objectives; a deterministic objective (a simulation without noise,
     /// an analytic function) can use 1e-14 so the model may interpolate and the search
-    /// refine the optimum to many digits (measured in BENCHMARKS.md, "peers").
+    /// refine the optimum to many digits (BENCHMARKS.md, "Test functions and the noisy LQR").
     pub min_noise_variance: f64,
     /// Output transform (default [`OutputTransform::Auto`]).
     pub output_transform: OutputTransform,
@@ -378,7 +379,7 @@ const STREAM_DUPLICATE: u64 = 0x4000_0000;
 /// acquisition's minimum can then sit on an evaluated point, so the search would spend its
 /// trials re-evaluating one point; the predicted-improvement exception keeps the fine
 /// convergence next to the best point, which a plain exclusion at this radius loses. The
-/// measurements are in BENCHMARKS.md (a deterministic objective is never re-evaluated).
+/// measurements are in docs/design/deterministic-objectives.md, "Why the duplicate rule".
 pub const DUPLICATE_SCALED_DISTANCE: f64 = 1e-3;
 
 impl Optimizer {

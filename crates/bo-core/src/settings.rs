@@ -115,7 +115,7 @@ settings! {
     /// Also wait until the data have grown by this fraction since the last fit: a refit is
     /// due once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))`. `0.05` refits
     /// every observation up to n = 20 and every 50th at n = 1000 (for long runs; evidence in
-    /// BENCHMARKS.md, "Refit schedule"). (default: `0.0`, `refit_every` alone decides)
+    /// BENCHMARKS.md, "Thinning the refits"). (default: `0.0`, `refit_every` alone decides)
     refit_growth: f64 = 0.0, accepts "a finite number >= 0";
     /// Iteration limit of the L-BFGS-B runs of the refits that start only from the previous
     /// hyperparameters (full refits with restarts always converge). (default: `0`, no limit)

@@ -41,7 +41,7 @@ pub enum OutputTransform {
     /// median as the better half lies below it (a heavy upper tail, e.g. unstable controllers
     /// or Goldstein-Price's 10^6 range), else [`OutputTransform::LogTail`]. Squeezing the
     /// worse half pays off only there: under roughly symmetric noise it skews the noise of the
-    /// flat regions and hurts (measured in BENCHMARKS.md, "Output transform"). The default.
+    /// flat regions and hurts (docs/design/output-transform.md, "Measured"). The default.
     #[default]
     Auto,
     /// Gaussian copula: each observation is replaced by the normal score of its rank,

@@ -82,22 +82,22 @@ base_seed=ASSESS_SEED)``: fresh noise, disjoint from every optimization's seeds 
 KAPPA_SCALE = 0.3
 """GP-UCB's ``nu`` for Fox (the engine's default is 0.1). Fox's objective is a plateau: about
 98% of the box falls at once (speed ~0.02 m/s). With 0.1, 4 of 10 seeds never found a walking
-gait in 100 evaluations; with 0.3, 9 of 10 did (docs/fox.md, "Exploration")."""
+gait in 100 evaluations; with 0.3, 9 of 10 did (docs/design/fox-settings.md, "ν = 0.3")."""
 
 LENGTHSCALE_PRIOR = (0.5, 1.0)
 """Length-scale prior ``(median, log std)`` of Fox's MAP fits, unit-cube units: the wide prior
 every Fox measurement in docs/fox.md was made with. The engine's default for a noisy objective
-is ``(0.3, 0.5)`` (better on noisy Hartmann-6 and the LQR,
-BENCHMARKS.md "Length-scale prior"); on Fox that prior measured 0.443 m/s median against
-0.494 over 30 seeds (docs/fox.md, variant ``fox_ls_0.3_narrow``), so Fox keeps this one."""
+is ``(0.3, 0.5)`` (better on noisy Hartmann-6 and the LQR, docs/design/priors.md, "The
+length-scale prior"); on Fox that prior measured 0.443 m/s median against 0.494 over 30 seeds
+(docs/design/fox-settings.md, variant ``fox_ls_0.3_narrow``), so Fox keeps this one."""
 
 DIRECT_EVALS_PER_DIM = 500
 """DIRECT budget of each acquisition search for Fox, per dimension (the engine's default is
 250). A trial costs 36 s of simulated walking (minutes on a robot), so a more thorough search
 of the acquisition is cheap: measured over 100 seeds, 500 (with :data:`LBFGS_STARTS` = 10)
 raised the median assessed speed of the recommended gait from 0.485 to 0.494 m/s (mean 0.454
-to 0.464) and cut the seeds without any walking gait from 11 to 6 (docs/fox.md,
-"Exploration")."""
+to 0.464) and cut the seeds without any walking gait from 11 to 6 (docs/design/fox-settings.md,
+"What was measured")."""
 
 LBFGS_STARTS = 10
 """L-BFGS-B refinements of the best DIRECT points per acquisition search (engine: 5)."""
@@ -106,7 +106,7 @@ OUTPUT_TRANSFORM = "log-tail"
 """Output transform for Fox. Every Fox number in the docs was measured with it (it was the
 engine's default until the engine switched to ``"auto"``); squeezing the worse half instead
 (``"log-log-tail"``) found a walking gait in every seed but climbed less, median 0.440 vs
-0.494 m/s over 30 seeds (docs/fox.md, "Exploration")."""
+0.494 m/s over 30 seeds (docs/design/fox-settings.md, "What was measured")."""
 
 _EVAL_STRIDE = 1_000_003  # seeds of evaluation k of run s: s * stride + k (k < stride)
 

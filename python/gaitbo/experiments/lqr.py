@@ -45,7 +45,7 @@ PAPER_TABLE1 = {"analytic": (-5.57, 0.01), "bo": (-5.54, 0.01)}
 LENGTHSCALE_PRIOR = (0.5, 1.0)
 """Length-scale prior ``(median, log std)`` of ``gaitbo lqr``'s MAP fits (``--lengthscale-prior``):
 the wide prior docs/lqr.md was measured with. The engine's default for a noisy objective is
-``(0.3, 0.5)`` (BENCHMARKS.md, "Length-scale prior"; measured there with the
+``(0.3, 0.5)`` (docs/design/priors.md, "The length-scale prior"; measured there with the
 engine's other defaults, not with ``gaitbo lqr``'s Matérn-5/2 and log-log tail)."""
 
 # Streams of the seed sequence of one run (see `_seeds`).

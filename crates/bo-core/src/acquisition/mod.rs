@@ -70,7 +70,7 @@
 //! default is Brochu et al.'s `nu` in `kappa = sqrt(nu tau_t)` at 0.1; the schedule keeps its
 //! shape (`kappa` grows like `sqrt(log t)`). Pass `nu = 1` (Python: `kappa_scale=1`) for the
 //! textbook schedule. The measurements behind the default are in `docs/concepts.md` ("The
-//! acquisition") and BENCHMARKS.md (the GP-UCB scale).
+//! acquisition") and docs/design/seeds-and-exploration.md ("ν = 0.05 against ν = 0.1").
 //!
 //! # Vanishing variance
 //!
