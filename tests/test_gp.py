@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
-from gaitbo._gp import GaussianProcess, default_bounds, default_prior
+from gaitbo._gp import GaussianProcess, default_bounds, default_prior, kernel_names
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -24,9 +24,18 @@ def rel(a, b):
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
 
 
+#: scikit-learn's form of every kernel the engine registers (a new kernel needs its line here).
+SK_BASE = {
+    "se_ard": RBF,
+    "matern52": lambda *a, **k: Matern(*a, nu=2.5, **k),
+    "matern32": lambda *a, **k: Matern(*a, nu=1.5, **k),
+}
+KERNELS = list(kernel_names())
+
+
 def sk_kernel(kind, ls, sf2, sw2, fixed=True):
     b = "fixed" if fixed else None
-    base = RBF if kind == "se_ard" else (lambda *a, **k: Matern(*a, nu=2.5, **k))
+    base = SK_BASE[kind]
     if fixed:
         return C(sf2, b) * base(ls, b) + WhiteKernel(sw2, b)
     return C(sf2, SF_B) * base(ls, LS_B) + WhiteKernel(sw2, SW_B)
@@ -39,7 +48,7 @@ def data(seed, n=50, d=3, noise=0.1):
     return X, y
 
 
-@pytest.mark.parametrize("kind", ["se_ard", "matern52"])
+@pytest.mark.parametrize("kind", KERNELS)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_fixed_hyperparameters_match_sklearn(kind, seed):
     X, y = data(seed)
@@ -88,7 +97,7 @@ def problems():
     return [(X1, y1), (X2, y2), (X3, y3)]
 
 
-@pytest.mark.parametrize("kind", ["se_ard", "matern52"])
+@pytest.mark.parametrize("kind", KERNELS)
 @pytest.mark.parametrize("idx", [0, 1, 2])
 def test_maximum_likelihood_matches_or_beats_sklearn(kind, idx):
     X, y = problems()[idx]
@@ -122,7 +131,7 @@ def test_maximum_likelihood_matches_or_beats_sklearn(kind, idx):
     assert abs(sk.log_marginal_likelihood(sk_theta) - ours) < 1e-8 * abs(ours) + 1e-10
 
 
-@pytest.mark.parametrize("kind", ["se_ard", "matern52"])
+@pytest.mark.parametrize("kind", KERNELS)
 @pytest.mark.parametrize("idx", [0, 1, 2])
 def test_map_default_restarts_reach_best_of_fifty(kind, idx):
     X, y = problems()[idx]
@@ -277,7 +286,7 @@ def test_not_fitted_and_warm_start():
     n=st.integers(1, 25),
     d=st.integers(1, 4),
     seed=st.integers(0, 2**31 - 1),
-    kind=st.sampled_from(["se_ard", "matern52"]),
+    kind=st.sampled_from(KERNELS),
     dup=st.booleans(),
 )
 def test_property_fixed_hyperparameters_match_sklearn(n, d, seed, kind, dup):
@@ -306,3 +315,56 @@ def test_property_fixed_hyperparameters_match_sklearn(n, d, seed, kind, dup):
     )
     _, std_f = gp.predict(Xq, return_std=True)
     assert np.all(std_f >= 0) and np.all(std_f <= np.sqrt(sf2) * (1 + 1e-12))
+
+
+def test_every_registered_kernel_has_a_scikit_learn_reference():
+    assert KERNELS[:2] == ["se_ard", "matern52"] and "matern32" in KERNELS
+    assert set(SK_BASE) == set(KERNELS)
+
+
+@pytest.mark.parametrize("kind", KERNELS)
+def test_every_registered_kernel_runs_bayesopt_and_minimize(kind, tmp_path):
+    from gaitbo import BayesOpt, minimize
+    from gaitbo.journal import read_journal
+
+    def f(x):
+        return float(np.sum((np.asarray(x) - 0.3) ** 2))
+
+    res = minimize(f, [(0.0, 1.0)] * 2, n_evals=8, kernel=kind, seed=0, journal=tmp_path / "j")
+    assert res.success and res.model.kernel == kind and res.optimizer.kernel == kind
+    assert read_journal(tmp_path / "j").header["config"]["kernel"] == kind
+    # The model the run reports is the engine's: its prediction at the evaluated points (in
+    # model units) reproduces what BayesOpt predicts there (user units, transformed back).
+    opt = BayesOpt.resume(tmp_path / "j", read_only=True)
+    u = (res.x_iters - res.model.input_lo_) / res.model.input_width_
+    assert np.allclose(np.argsort(res.model.predict(u)), np.argsort(opt.predict(res.x_iters)[0]))
+
+
+def test_the_kernel_reaches_the_engine():
+    # The same observations under each kernel give a different posterior: no kernel name is
+    # silently mapped onto another.
+    from gaitbo import BayesOpt
+
+    X = np.random.default_rng(3).uniform(size=(6, 2))
+    means = []
+    for kind in KERNELS:
+        opt = BayesOpt([(0.0, 1.0)] * 2, kernel=kind, seed=0, n_init=0)
+        for x in X:
+            opt.tell(x, float(np.sin(4 * x[0]) + x[1]))
+        means.append(opt.predict([[0.5, 0.5], [0.9, 0.1]])[0])
+    for i in range(len(KERNELS)):
+        for j in range(i):
+            assert not np.allclose(means[i], means[j], rtol=0, atol=1e-9), (KERNELS[i], KERNELS[j])
+
+
+def test_an_unknown_kernel_is_refused_naming_every_known_one():
+    from gaitbo import BayesOpt
+
+    for make in (
+        lambda: BayesOpt([(0.0, 1.0)], kernel="matern12"),
+        lambda: GaussianProcess(kernel="matern12").fit([[0.0]], [1.0]),
+    ):
+        with pytest.raises(ValueError, match="kernel") as info:
+            make()
+        assert "matern12" in str(info.value)
+        assert all(k in str(info.value) for k in KERNELS), str(info.value)

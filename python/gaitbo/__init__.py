@@ -13,7 +13,7 @@ from gaitbo import fox, journal, lab, plotting, problems, rmp, testfns
 from gaitbo._bayesopt import BayesOpt, Config, Trial, TrialBatch
 from gaitbo._core import __version__
 from gaitbo._direct import direct
-from gaitbo._gp import GaussianProcess
+from gaitbo._gp import GaussianProcess, kernel_names
 from gaitbo._lbfgs import lbfgs
 from gaitbo._minimize import minimize
 from gaitbo._result import OptimizeResult
@@ -31,6 +31,7 @@ __all__ = [
     "direct",
     "fox",
     "journal",
+    "kernel_names",
     "lab",
     "lbfgs",
     "minimize",

@@ -57,6 +57,9 @@ def gp_default_prior() -> list[float]:
 def gp_default_bounds() -> list[tuple[float, float]]:
     """Default (lower, upper) bounds: length-scale, signal variance, noise variance."""
 
+def kernel_names() -> list[str]:
+    """Names of the registered kernels, in registration order (what ``kernel=`` accepts)."""
+
 class GpModel:
     """Exact GP posterior (bo_core::gp::GaussianProcess); wrapped by gaitbo.GaussianProcess."""
 

@@ -1,7 +1,8 @@
 """Gaussian-process regression with a scikit-learn style interface (Rust core).
 
 The model is ``y = m + f(x) + eps`` with ``f ~ GP(0, k)``, ``eps ~ N(0, noise_variance)`` and
-``k`` the SE-ARD kernel ``s_f^2 exp(-0.5 sum_i (a_i - b_i)^2 / l_i^2)`` (or Matern-5/2 ARD).
+``k`` the SE-ARD kernel ``s_f^2 exp(-0.5 sum_i (a_i - b_i)^2 / l_i^2)`` (or Matern-5/2 or
+Matern-3/2 ARD: every kernel the engine registers, :func:`gaitbo.kernel_names`).
 Hyperparameters are optimized in log space as ``theta = [log l_1..l_d, log s_f^2, log s_w^2]``.
 
 Unlike the Bayesian optimizer, this class works in the user's units: it neither scales inputs
@@ -25,7 +26,7 @@ import numpy as np
 from gaitbo import _core
 from gaitbo._interrupt import call_interruptibly
 
-__all__ = ["GaussianProcess", "default_bounds", "default_prior"]
+__all__ = ["GaussianProcess", "default_bounds", "default_prior", "kernel_names"]
 
 _PRIOR_KEYS = ("lengthscale", "signal_variance", "noise_variance")
 
@@ -42,6 +43,12 @@ def default_bounds() -> dict[str, tuple[float, float]]:
     """The default hyperparameter box bounds ``(lower, upper)`` in natural units."""
     b = _core.gp_default_bounds()
     return {k: (float(lo), float(hi)) for k, (lo, hi) in zip(_PRIOR_KEYS, b)}
+
+
+def kernel_names() -> tuple[str, ...]:
+    """Every kernel the engine registers, in registration order: what ``kernel=`` accepts in
+    :class:`GaussianProcess`, :class:`gaitbo.BayesOpt` and :func:`gaitbo.minimize`."""
+    return tuple(_core.kernel_names())
 
 
 def _prior_vector(prior: Any) -> list[float] | None:
@@ -108,12 +115,13 @@ def _as_1d(name: str, y: Any, n: int | None = None) -> np.ndarray:
 
 
 class GaussianProcess:
-    """Exact GP regression with SE-ARD or Matern-5/2 ARD kernel and MAP hyperparameters.
+    """Exact GP regression with an ARD kernel (SE, Matern-5/2, Matern-3/2) and MAP
+    hyperparameters.
 
     Parameters
     ----------
-    kernel : {"se_ard", "matern52"}
-        Covariance profile.
+    kernel : {"se_ard", "matern52", "matern32"}
+        Covariance profile: one of :func:`gaitbo.kernel_names` (default ``"se_ard"``).
     lengthscales : array of shape (d,) or None
         Length-scales (input units); the fixed values if ``optimize=False``, otherwise the first
         optimizer start. ``None`` means all ones.
@@ -225,8 +233,8 @@ class GaussianProcess:
         ``optimize``. Releases the GIL during the numerics. Returns ``self``."""
         X = _as_2d("X", X)
         y = _as_1d("y", y, X.shape[0])
-        if self.kernel not in ("se_ard", "matern52"):
-            raise ValueError(f"kernel must be 'se_ard' or 'matern52', got {self.kernel!r}")
+        if self.kernel not in kernel_names():
+            raise ValueError(f"kernel must be one of {kernel_names()}, got {self.kernel!r}")
         mean_kind, mean_value = self._mean_args()
         prior = _prior_vector(self.prior)
         bounds = self._bounds()

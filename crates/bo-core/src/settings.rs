@@ -107,8 +107,8 @@ settings! {
     /// `worst + 0.1 * spread` of the successful values so far (1.0 if none), `"skip"` leaves
     /// it out, `"raise"` records it and raises. (default: `"penalize"`)
     on_error: String = "penalize".into(), accepts "one of penalize, skip, raise";
-    /// GP covariance: `"se_ard"` (the paper's) or `"matern52"`. (default: `"se_ard"`)
-    kernel: String = "se_ard".into(), accepts "one of se_ard, matern52";
+    /// GP covariance: `"se_ard"` (the paper's), `"matern52"` or `"matern32"`. (default: `"se_ard"`)
+    kernel: String = "se_ard".into(), accepts "one of se_ard, matern52, matern32";
     /// Re-estimate the MAP hyperparameters at most every `refit_every` observations; in
     /// between, observations extend the Cholesky factor. (default: `1`, every observation)
     refit_every: usize = 1, accepts "an integer >= 1";

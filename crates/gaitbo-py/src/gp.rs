@@ -1,5 +1,5 @@
 //! Bindings for `bo_core::gp`: the class `_core.GpModel` (wrapped by `gaitbo.GaussianProcess`)
-//! and the helpers `gp_default_prior()` / `gp_default_bounds()`.
+//! and the helpers `gp_default_prior()` / `gp_default_bounds()` / `kernel_names()`.
 //!
 //! Arrays come in as float64 numpy arrays of any memory layout (copied into row-major `Vec`s);
 //! every numeric call that can take long (factorization, fitting, batch prediction) releases the
@@ -104,6 +104,13 @@ fn gp_default_prior() -> Vec<f64> {
         p.noise_variance.mean,
         p.noise_variance.std,
     ]
+}
+
+/// Names of the registered kernels (`bo_core::kernel::KernelKind::ALL`), in registration
+/// order: what `kernel=` accepts everywhere.
+#[pyfunction]
+fn kernel_names() -> Vec<&'static str> {
+    KernelKind::ALL.iter().map(|k| k.name()).collect()
 }
 
 /// Default bounds as 3 `(lower, upper)` pairs: length-scale, signal variance, noise variance.
@@ -390,5 +397,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<GpModel>()?;
     m.add_function(wrap_pyfunction!(gp_default_prior, m)?)?;
     m.add_function(wrap_pyfunction!(gp_default_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(kernel_names, m)?)?;
     Ok(())
 }
