@@ -1,6 +1,6 @@
 //! The ask/tell loop of the paper's Algorithm 1 on a function of your own.
 //!
-//! `cargo run -p bo-core --example ask_tell -- [evaluations] [seed]` (defaults 30 and 0).
+//! `cargo run --example ask_tell -- [evaluations] [seed]` (defaults 30 and 0).
 //! The objective here is a noisy 2-D bowl; replace `experiment` with your trial.
 use bo_core::Result;
 use bo_core::optimizer::{Optimizer, OptimizerConfig, Source};

@@ -1,5 +1,5 @@
 //! A user-defined acquisition searched by the public acquisition optimizer:
-//! `cargo run -p bo-core --example custom_acquisition`.
+//! `cargo run --example custom_acquisition`.
 //!
 //! A GP is fitted to 8 samples of a 2-D function on the unit square. The acquisition is the
 //! lower confidence bound `mu - kappa sigma` plus a quadratic penalty `w ||x - c||²` that keeps

@@ -1,6 +1,6 @@
 //! The two inner optimizers on their own: DIRECT finds the basin, L-BFGS-B polishes it.
 //!
-//! `cargo run -p bo-core --example direct_lbfgs` minimizes the six-hump camel function
+//! `cargo run --example direct_lbfgs` minimizes the six-hump camel function
 //! (two global minima, f* = -1.0316) over [-3, 3] x [-2, 2], as the optimizer does with the
 //! acquisition function (paper Section 2.4).
 use bo_core::Result;

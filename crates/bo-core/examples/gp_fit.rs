@@ -1,4 +1,4 @@
-//! Fit a GP with MAP hyperparameters and predict: `cargo run -p bo-core --example gp_fit`.
+//! Fit a GP with MAP hyperparameters and predict: `cargo run --example gp_fit`.
 //!
 //! 25 noisy samples of sin(6 x) on [0, 1]; prints the fitted hyperparameters and the
 //! posterior mean and 95% band on a grid, next to the true function.

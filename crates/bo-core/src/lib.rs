@@ -65,7 +65,7 @@
 //! to stop) and `Interrupted` (the caller's [`cancel::Interrupt`] did). Nothing in this crate
 //! panics on bad input.
 //!
-//! Runnable programs: `cargo run -p bo-core --example ask_tell`, `--example gp_fit`,
+//! Runnable programs: `cargo run --example ask_tell`, `--example gp_fit`,
 //! `--example direct_lbfgs`, `--example custom_acquisition` (in `crates/bo-core/examples/`).
 //! The guide is `docs/rust.md`.
 

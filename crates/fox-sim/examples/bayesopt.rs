@@ -1,7 +1,7 @@
 //! Bayesian gait optimization of Fox from Rust alone: bo-core's ask/tell optimizer on
 //! fox-sim's eq. 13, the loop that `gaitbo fox` runs from Python.
 //!
-//! `cargo run --release -p fox-sim --example bayesopt -- [evaluations] [seed]` (defaults 30,
+//! `cargo run --example bayesopt -- [evaluations] [seed]` (defaults 30,
 //! 0). Evaluation `k` simulates 3 runs of 12 s with the noise seeds `run_seed(1000 seed + k, i)`.
 use bo_core::Result;
 use bo_core::optimizer::{Optimizer, OptimizerConfig};

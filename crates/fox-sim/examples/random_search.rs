@@ -1,5 +1,5 @@
 //! Uniform random parameter sets: share that walks and the best ones.
-//! `cargo run -p fox-sim --example random_search -- [n] [seed]`
+//! `cargo run --example random_search -- [n] [seed]`
 use bo_core::rng::Rng;
 use fox_sim::{EpisodeConfig, GaitParams, PARAMETERS, simulate_batch};
 

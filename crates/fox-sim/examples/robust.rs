@@ -1,4 +1,4 @@
-//! 10 seeds x 60 s of one gait: `cargo run -p fox-sim --example robust -- [8 params] [n_seeds] [duration]`
+//! 10 seeds x 60 s of one gait: `cargo run --example robust -- [8 params] [n_seeds] [duration]`
 use fox_sim::{EpisodeConfig, GaitParams, simulate_batch};
 
 fn main() {

@@ -1,5 +1,5 @@
 //! Hill-climb gait parameters on the 3-run objective, from a start point or random.
-//! `cargo run -p fox-sim --example tune -- [generations] [seed] [8 start params]`
+//! `cargo run --example tune -- [generations] [seed] [8 start params]`
 use bo_core::rng::Rng;
 use fox_sim::{EpisodeConfig, GaitParams, PARAMETERS, objective_runs};
 use rayon::prelude::*;

@@ -1,4 +1,4 @@
-//! Run one gait and print a trace: `cargo run -p fox-sim --example walk -- [8 params] [seed] [duration]`.
+//! Run one gait and print a trace: `cargo run --example walk -- [8 params] [seed] [duration]`.
 use fox_sim::{EpisodeConfig, GaitParams, run_episode};
 
 fn main() {

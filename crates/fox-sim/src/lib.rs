@@ -31,7 +31,7 @@
 //! [`controller`] (FSM and the eight parameters), [`environment`] (friction, slope, replaced
 //! motors), [`world`] (the rapier state, the only place that steps it), [`episode`] (one
 //! experiment, metrics, the objective, parallel batches). Example programs are in
-//! `crates/fox-sim/examples/` (`cargo run -p fox-sim --example walk`, `random_search`, ...);
+//! `crates/fox-sim/examples/` (`cargo run --example walk`, `random_search`, ...);
 //! the model and its measured numbers are in `docs/fox-sim.md`, the Rust guide in
 //! `docs/rust.md`.
 
