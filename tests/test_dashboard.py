@@ -291,25 +291,32 @@ PORT_ERROR = "--port: need an integer 0-65535 (0 picks a free port), got "
 
 
 @pytest.mark.parametrize(
-    "args, needle",
+    "args, needle, code",
     [
-        (["--journal", "{tmp}/missing.jsonl"], "--journal: '{tmp}/missing.jsonl' does not exist"),
-        (["--journal", "{tmp}/notes.txt"], "--journal: '{tmp}/notes.txt' is not a gaitbo journal"),
-        (["--journal", "{tmp}"], "--journal: '{tmp}' is a folder"),
-        (["--journal", "{j}", "--port", "http"], PORT_ERROR + "'http'"),
-        (["--journal", "{j}", "--port", "-1"], PORT_ERROR + "'-1'"),
-        (["--journal", "{j}", "--host", "192.0.2.1"], "--host: '192.0.2.1' is not a loopback"),
-        (["--journal", "{j}", "--space", "{tmp}/no.toml"], "--space: space: file '{tmp}/no.toml'"),
+        # A journal problem is exit status 3, as for every lab command.
+        (["--journal", "{tmp}/missing.jsonl"], "journal {tmp}/missing.jsonl: does not exist", 3),
+        (["--journal", "{tmp}/notes.txt"], "journal {tmp}/notes.txt, line 1: is not a gaitbo", 3),
+        (["--journal", "{tmp}"], "journal {tmp}: is a directory, not a journal file", 3),
+        (["--journal", "{j}", "--port", "http"], PORT_ERROR + "'http'", 2),
+        (["--journal", "{j}", "--port", "-1"], PORT_ERROR + "'-1'", 2),
+        (["--journal", "{j}", "--host", "192.0.2.1"], "--host: '192.0.2.1' is not a loopback", 2),
+        (
+            ["--journal", "{j}", "--space", "{tmp}/no.toml"],
+            "--space: space: file '{tmp}/no.toml'",
+            2,
+        ),
     ],
 )
-def test_dashboard_bad_arguments_give_one_line_and_exit_2(tmp_path, capsys, args, needle):
+def test_dashboard_bad_arguments_give_one_line_and_their_exit_status(
+    tmp_path, capsys, args, needle, code
+):
     from gaitbo.cli import main
 
     j = make_journal(tmp_path / "run.jsonl", n=3) if "{j}" in " ".join(args) else None
     (tmp_path / "notes.txt").write_text("these are not trials\n")
     fill = {"tmp": str(tmp_path), "j": str(j)}
     capsys.readouterr()
-    assert main(["dashboard", *[a.format(**fill) for a in args]]) == 2
+    assert main(["dashboard", *[a.format(**fill) for a in args]]) == code
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if not ln.startswith("gaitbo dashboard: reading")]
     assert len(lines) == 1, err
@@ -359,8 +366,8 @@ def test_report_command_writes_one_self_contained_file(tmp_path):
         t.y for t in read_journal(j).finished
     )
     p = gaitbo_cli("report", "--journal", str(tmp_path / "nope.jsonl"))
-    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0
-    assert "--journal: " in p.stderr and "nope.jsonl' does not exist" in p.stderr
+    assert p.returncode == 3 and p.stderr.strip().count("\n") == 0
+    assert "nope.jsonl: does not exist (--journal)" in p.stderr
 
 
 # --------------------------------------------------------------------------- the browser

@@ -624,10 +624,6 @@ SUPPLEMENT = {
         "The `argparse` parser of the `gaitbo` command with every subcommand (see "
         "[Command line](#command-line))."
     ),
-    "gaitbo.cli.main": (
-        "Run the `gaitbo` command with `argv` (default `sys.argv[1:]`); returns the exit "
-        "status (0, 2 on bad input, 130 after Ctrl-C)."
-    ),
 }
 
 

@@ -122,19 +122,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _check_journal(path: str) -> None:
-    """``ValueError`` naming ``--journal`` and the value unless ``path`` is a readable journal."""
-    from gaitbo.journal import read_journal
+    """:class:`gaitbo.journal.JournalError` (exit status 3, as for the lab commands) naming
+    the file and the problem unless ``path`` is a readable journal."""
+    from gaitbo.journal import JournalError, read_journal
 
     if not os.path.exists(path):
-        raise ValueError(f"--journal: {path!r} does not exist")
-    if os.path.isdir(path):
-        raise ValueError(f"--journal: {path!r} is a folder, not a journal file")
+        raise JournalError(path, None, "does not exist (--journal)")
     try:
         read_journal(path)
-    except PermissionError:
-        raise ValueError(f"--journal: {path!r} is not readable (permission denied)") from None
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise ValueError(f"--journal: {path!r} is not a gaitbo journal ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise JournalError(path, None, f"is not a gaitbo journal ({exc})") from None
 
 
 def _load_space_arg(path: str | None) -> object:
@@ -213,10 +210,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = args.output
     if os.path.isdir(out):
         raise ValueError(f"-o/--output: {out!r} is a folder; give a file name (report.html)")
-    try:
-        path = write_report(args.journal, out, space)
-    except OSError as exc:
-        raise ValueError(f"-o/--output: cannot write {out!r}: {exc.strerror or exc}") from None
+    path = write_report(args.journal, out, space)  # an OSError: exit 3, naming the file
     print(f"gaitbo report: wrote {path} ({path.stat().st_size} bytes; opens offline)")
     return 0
 
@@ -224,8 +218,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 def _add_dashboard_parsers(sub: argparse._SubParsersAction) -> None:
     exits = (
         "Exit status: 0 when stopped with Ctrl-C (dashboard) or written (report); 2 for a bad "
-        "argument (journal missing or not a journal, bad space file, port out of range or in "
-        "use, non-loopback host without --allow-remote), with one error line naming it."
+        "argument (bad space file, port out of range or in use, non-loopback host without "
+        "--allow-remote); 3 for a journal that is missing, not a journal or unreadable, or an "
+        "output file that cannot be written; each with one error line naming it (the codes of "
+        "every gaitbo command: gaitbo.lab)."
     )
     p = sub.add_parser(
         "dashboard",
@@ -311,27 +307,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``gaitbo`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit
+    status. Every command runs through :func:`gaitbo.lab.run_command`: 0 success, 1 internal
+    error, 2 bad input, 3 journal or file problem, 4 in use, 130 interrupted, 141 closed
+    output pipe, each problem as one line on stderr (the table: :mod:`gaitbo.lab`)."""
+    from gaitbo.lab import EXIT_USAGE, run_command
+
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["fox-sim"]:  # its own argument parser (gaitbo.fox.cli_fox_sim)
+    if argv[:1] == ["fox-sim"]:  # its own argument parser; it runs through run_command too
         return _fox_sim(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help()
-        return 2
-    try:
-        return int(args.func(args) or 0)
-    except ValueError as exc:
-        print(f"gaitbo {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # e.g. `gaitbo status | head`
-        return 0
-    except KeyboardInterrupt:
-        print(
-            f"gaitbo {args.command}: interrupted; everything recorded so far is kept",
-            file=sys.stderr,
-        )
-        return 130
+        return EXIT_USAGE
+    return run_command(args.func, args, args.command)
 
 
 if __name__ == "__main__":  # pragma: no cover

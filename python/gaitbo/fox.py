@@ -522,7 +522,12 @@ def cli_fox_sim(argv: list[str] | None = None) -> int:
     ap.add_argument("--speed", type=float, default=1.0, help="animation speed-up (1)")
     ap.add_argument("--json", action="store_true", help="print the metrics as JSON")
     args = ap.parse_args(argv)
+    from gaitbo.lab import run_command  # the exit statuses of every gaitbo command
 
+    return run_command(_fox_sim_command, args, "fox-sim")
+
+
+def _fox_sim_command(args: argparse.Namespace) -> int:
     params = np.array(args.params) if args.params is not None else HAND_TUNED
     options: dict[str, Any] = {}
     if args.no_noise:
@@ -533,18 +538,14 @@ def cli_fox_sim(argv: list[str] | None = None) -> int:
         options["slope"] = args.slope
     if args.motor_gain is not None:
         options["motor_gain"] = args.motor_gain
-    try:
-        if args.runs > 1:
-            det = objective_details(
-                params, n_runs=args.runs, seed=args.seed, duration=args.duration, **options
-            )
-            print(json.dumps(det, indent=2, default=str) if args.json else _summary_runs(det))
-            return 0
-        need_rec = bool(args.show or args.out or args.plot)
-        run = simulate(params, duration=args.duration, seed=args.seed, record=need_rec, **options)
-    except ValueError as e:
-        print(f"gaitbo fox-sim: {e}")
-        return 2
+    if args.runs > 1:
+        det = objective_details(
+            params, n_runs=args.runs, seed=args.seed, duration=args.duration, **options
+        )
+        print(json.dumps(det, indent=2, default=str) if args.json else _summary_runs(det))
+        return 0
+    need_rec = bool(args.show or args.out or args.plot)
+    run = simulate(params, duration=args.duration, seed=args.seed, record=need_rec, **options)
     if args.json:
         print(json.dumps(run.metrics(), indent=2, default=str))
     else:

@@ -30,13 +30,15 @@ refused (exit 4) unless ``--force``. The claim ends when the trial is recorded o
 stops; a claim whose process is gone (same host, pid not running) is released by the next
 command that meets it, with a message.
 
-Exit status of every lab command:
+Exit status of every ``gaitbo`` command (these and the others: :func:`run_command` runs each):
 
 ====  ===================================================================================
 0     success
 1     internal error (a bug: the one-line message names the exception)
 2     bad input: a bad flag, value, space file or request (e.g. no pending trial)
-3     journal problem: missing, empty, not a journal, damaged, unreadable or unwritable
+3     journal or file problem: the journal is missing, empty, not a journal, damaged,
+      unreadable or unwritable, or another file the command reads or writes cannot be used
+      (e.g. ``--out`` names an existing file)
 4     in use: the trial is claimed by a running session (``observe --id K --force``
       records it anyway), or a Python run (``minimize``) holds the journal
 130   interrupted (Ctrl-C); everything recorded so far is kept
@@ -100,6 +102,7 @@ __all__ = [
     "parse_integer",
     "parse_number",
     "parse_space",
+    "run_command",
 ]
 
 #: Exit status: success.
@@ -108,7 +111,8 @@ EXIT_OK = 0
 EXIT_ERROR = 1
 #: Exit status: bad input (flag, value, space file, request).
 EXIT_USAGE = 2
-#: Exit status: the journal is missing, empty, not a journal, damaged or unreadable.
+#: Exit status: the journal is missing, empty, not a journal, damaged or unreadable, or another
+#: file the command reads or writes cannot be used.
 EXIT_JOURNAL = 3
 #: Exit status: the trial is claimed by a running session.
 EXIT_IN_USE = 4
@@ -1580,60 +1584,62 @@ _NOTHING = {
 }
 
 
-def _command(func: Callable[[argparse.Namespace], int], name: str) -> Callable[..., int]:
-    """``func`` with the lab's error handling: one clean line on stderr, a documented exit
-    status (see the module docstring), never a traceback."""
+def run_command(func: Callable[[Any], int | None], args: Any, name: str) -> int:
+    """Run ``gaitbo NAME``, ``func(args)``, with the one error handling of every command.
 
-    def run(args: argparse.Namespace) -> int:
-        prog = f"gaitbo {name}"
-        _PROG[0] = prog
-        _WARNED.clear()
-        _WROTE[0] = False
+    Returns ``func``'s exit status (``None`` counts as 0), or the status of the module
+    docstring's table for what it raised, with one line on stderr, ``gaitbo NAME: error:
+    ...``, never a traceback: :class:`InUseError` 4, a :class:`gaitbo.journal.JournalError`
+    3, any other ``ValueError`` 2, ``KeyboardInterrupt`` 130, a closed output pipe 141, any
+    other ``OSError`` 3 (naming the file), anything else 1. ``gaitbo.cli.main`` and every
+    ``main`` of a command module run their command through it.
+    """
+    prog = f"gaitbo {name}"
+    _PROG[0] = prog
+    _WARNED.clear()
+    _WROTE[0] = False
 
-        def fail(code: int, message: str) -> int:
-            if name in _NOTHING and not _WROTE[0]:
-                message += f" ({_NOTHING[name]})"
-            print(f"{prog}: error: {message}", file=sys.stderr)
-            return code
+    def fail(code: int, message: str) -> int:
+        if name in _NOTHING and not _WROTE[0]:
+            message += f" ({_NOTHING[name]})"
+        print(f"{prog}: error: {message}", file=sys.stderr)
+        return code
 
-        try:
-            code = int(func(args) or 0)
-            sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
-            return code
-        except InUseError as exc:
-            return fail(EXIT_IN_USE, str(exc))
-        except JournalError as exc:
-            return fail(EXIT_JOURNAL, str(exc))
-        except ValueError as exc:
-            return fail(EXIT_USAGE, str(exc))
-        except KeyboardInterrupt:
-            print(f"{prog}: interrupted; everything recorded so far is kept", file=sys.stderr)
-            return EXIT_INTERRUPTED
-        except BrokenPipeError:  # e.g. `gaitbo status | head`: the reader left; nothing is lost
-            with contextlib.suppress(OSError):
-                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            return EXIT_PIPE
-        except OSError as exc:
-            what = exc.strerror or str(exc)
-            where = f" {exc.filename}" if exc.filename else ""
-            return fail(EXIT_JOURNAL, f"cannot use{where}: {what}")
-        except Exception as exc:  # a bug: say what, in one line
-            return fail(
-                EXIT_ERROR,
-                f"internal error ({type(exc).__name__}: {exc}); please report it with the "
-                "command that caused it",
-            )
-
-    run.__doc__ = func.__doc__
-    run.__name__ = func.__name__
-    return run
+    try:
+        code = int(func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
+    except InUseError as exc:
+        return fail(EXIT_IN_USE, str(exc))
+    except JournalError as exc:
+        return fail(EXIT_JOURNAL, str(exc))
+    except ValueError as exc:
+        return fail(EXIT_USAGE, str(exc))
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; everything recorded so far is kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. `gaitbo status | head`: the reader left; nothing is lost
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
+    except OSError as exc:
+        what = exc.strerror or str(exc)
+        where = f" {exc.filename}" if exc.filename else ""
+        return fail(EXIT_JOURNAL, f"cannot use{where}: {what}")
+    except Exception as exc:  # a bug: say what, in one line
+        return fail(
+            EXIT_ERROR,
+            f"internal error ({type(exc).__name__}: {exc}); please report it with the "
+            "command that caused it",
+        )
 
 
 # ---------------------------------------------------------------------------- parsers
 def add_parsers(subparsers: Any) -> None:
     """Register ``suggest``, ``observe``, ``status``, ``session``, ``retract`` and ``amend``
     on ``subparsers`` (the object returned by ``ArgumentParser.add_subparsers``). Each
-    command's ``func`` returns its exit status and prints its own errors (one line)."""
+    command's ``func`` returns its exit status and raises on a problem; run it with
+    :func:`run_command`, which turns the problem into one line and its exit status."""
     jhelp = "journal file (JSON lines), created by the first suggest/session"
     p = subparsers.add_parser(
         "suggest", help="print the parameters to try next (recorded as pending)"
@@ -1656,7 +1662,7 @@ def add_parsers(subparsers: Any) -> None:
         "(the change is recorded)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=_command(cmd_suggest, "suggest"))
+    p.set_defaults(func=cmd_suggest)
 
     def result_flags(p: Any, what: str) -> None:
         p.add_argument("--value", type=_number_arg, help=f"the {what} value (user's direction)")
@@ -1687,12 +1693,12 @@ def add_parsers(subparsers: Any) -> None:
         action="store_true",
         help="with --id: record it although a running session has claimed the trial",
     )
-    p.set_defaults(func=_command(cmd_observe, "observe"))
+    p.set_defaults(func=cmd_observe)
 
     p = subparsers.add_parser("status", help="table of trials and the current recommendation")
     p.add_argument("--journal", required=True, help=jhelp)
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=_command(cmd_status, "status"))
+    p.set_defaults(func=cmd_status)
 
     p = subparsers.add_parser("session", help="interactive loop: the operator types each run")
     p.add_argument("--space", help="space file (TOML); needed to start a journal")
@@ -1712,7 +1718,7 @@ def add_parsers(subparsers: Any) -> None:
         help="continue with [optimizer] settings of --space that differ from the journal's "
         "(the change is recorded)",
     )
-    p.set_defaults(func=_command(cmd_session, "session"))
+    p.set_defaults(func=cmd_session)
 
     p = subparsers.add_parser(
         "retract", help="withdraw a trial's result (append-only; status and model drop it)"
@@ -1721,7 +1727,7 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--id", type=_integer_arg, required=True, help="the trial to retract")
     p.add_argument("--reason", help="why, e.g. 'typo' (kept in the journal)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=_command(cmd_retract, "retract"))
+    p.set_defaults(func=cmd_retract)
 
     p = subparsers.add_parser(
         "amend", help="replace a trial's result (append-only; status and model use the new one)"
@@ -1729,7 +1735,7 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--journal", required=True, help=jhelp)
     p.add_argument("--id", type=_integer_arg, required=True, help="the trial to correct")
     result_flags(p, "correct")
-    p.set_defaults(func=_command(cmd_amend, "amend"))
+    p.set_defaults(func=cmd_amend)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1746,7 +1752,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return EXIT_USAGE
-    return int(args.func(args))
+    return run_command(args.func, args, args.command)
 
 
 if __name__ == "__main__":  # pragma: no cover

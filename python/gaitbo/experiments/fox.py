@@ -32,6 +32,7 @@ from gaitbo import fox
 from gaitbo._bayesopt import SETTINGS, BayesOpt
 from gaitbo._minimize import Outcome, run_loop
 from gaitbo.journal import read_journal
+from gaitbo.lab import run_command
 
 __all__ = [
     "BASELINES",
@@ -622,11 +623,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="gaitbo fox", description=__doc__.split("\n\n")[0])
     _add_arguments(p)
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
-    try:
-        return run(args)
-    except ValueError as exc:
-        print(f"gaitbo fox: error: {exc}", file=sys.stderr)
-        return 2
+    return run_command(run, args, "fox")
 
 
 def _write_json(path: Path, obj: Any) -> None:

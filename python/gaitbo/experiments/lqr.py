@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitbo.lab import run_command
+
 __all__ = ["add_parser", "run", "main", "run_one", "PAPER_TABLE1"]
 
 #: Table 1 of the paper (their matrices, which are not published, so compare gaps).
@@ -577,7 +579,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(["lqr", *argv])
     args.argv = argv
-    return int(args.func(args) or 0)
+    return run_command(args.func, args, "lqr")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitbo.lab import run_command
+
 __all__ = ["add_parser", "run", "main", "bounds_from_lwr", "optimize_weights"]
 
 #: Half-width of the search box of each weight, in units of the channel's largest |LWR weight|.
@@ -457,4 +459,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command")
     add_parser(sub)
     args = parser.parse_args(["rmp", *(argv or [])])
-    return _cmd(args)
+    return run_command(_cmd, args, "rmp")
