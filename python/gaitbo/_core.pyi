@@ -57,6 +57,9 @@ def gp_default_prior() -> list[float]:
 def gp_default_bounds() -> list[tuple[float, float]]:
     """Default (lower, upper) bounds: length-scale, signal variance, noise variance."""
 
+def kernel_names() -> list[str]:
+    """Names of the registered kernels, in registration order (what ``kernel=`` accepts)."""
+
 class GpModel:
     """Exact GP posterior (bo_core::gp::GaussianProcess); wrapped by gaitbo.GaussianProcess."""
 
@@ -255,12 +258,28 @@ class Study:
     def add_trial(self, x: Sequence[float], source: str) -> int: ...
     def restore_trial(self, id: int, x: Sequence[float], source: str) -> None: ...
     def restored_design(self) -> None: ...
-    def finish_restore(self, state: dict[str, Any] | None = None) -> None: ...
-    def tell(
-        self, id: int, y: float | None, reason: str | None = None, replay: bool = False
+    def finish_restore(
+        self, state: dict[str, Any] | None = None, corrected_after: bool = False
     ) -> None: ...
+    def tell(
+        self,
+        id: int,
+        y: float | None,
+        reason: str | None = None,
+        replay: bool = False,
+        falls: tuple[int, int] | None = None,
+    ) -> None: ...
+    def fall_data(self) -> tuple[list[float], list[int], list[int]]:
+        """``(X, k, m)``: points (n, d) row-major, falls and runs of the trials that reported
+        falls, in tell order."""
     def retract(self, id: int) -> None: ...
-    def amend(self, id: int, y: float | None, reason: str | None = None) -> None: ...
+    def amend(
+        self,
+        id: int,
+        y: float | None,
+        reason: str | None = None,
+        falls: tuple[int, int] | None = None,
+    ) -> None: ...
     def abandon(self, id: int) -> None: ...
     def add_run(self, id: int, y: float | None, reason: str | None = None) -> None: ...
     def trials(self) -> list[dict[str, Any]]: ...

@@ -109,15 +109,15 @@ settings! {
     /// `worst + 0.1 * spread` of the successful values so far (1.0 if none), `"skip"` leaves
     /// it out, `"raise"` records it and raises. (default: `"penalize"`)
     on_error: String = "penalize".into(), accepts "one of penalize, skip, raise";
-    /// GP covariance: `"se_ard"` (the paper's) or `"matern52"`. (default: `"se_ard"`)
-    kernel: String = "se_ard".into(), accepts "one of se_ard, matern52";
+    /// GP covariance: `"se_ard"` (the paper's), `"matern52"` or `"matern32"`. (default: `"se_ard"`)
+    kernel: String = "se_ard".into(), accepts "one of se_ard, matern52, matern32";
     /// Re-estimate the MAP hyperparameters at most every `refit_every` observations; in
     /// between, observations extend the Cholesky factor. (default: `1`, every observation)
     refit_every: usize = 1, accepts "an integer >= 1";
     /// Also wait until the data have grown by this fraction since the last fit: a refit is
     /// due once `n - n_fit >= max(refit_every, ceil(refit_growth * n_fit))`. `0.05` refits
     /// every observation up to n = 20 and every 50th at n = 1000 (for long runs; evidence in
-    /// BENCHMARKS.md, "Refit schedule"). (default: `0.0`, `refit_every` alone decides)
+    /// BENCHMARKS.md, "Thinning the refits"). (default: `0.0`, `refit_every` alone decides)
     refit_growth: f64 = 0.0, accepts "a finite number >= 0";
     /// Iteration limit of the L-BFGS-B runs of the refits that start only from the previous
     /// hyperparameters (full refits with restarts always converge). (default: `0`, no limit)

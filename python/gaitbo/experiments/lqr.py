@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitbo.lab import run_command
+
 __all__ = ["add_parser", "run", "main", "run_one", "PAPER_TABLE1"]
 
 #: Table 1 of the paper (their matrices, which are not published, so compare gaps).
@@ -45,7 +47,7 @@ PAPER_TABLE1 = {"analytic": (-5.57, 0.01), "bo": (-5.54, 0.01)}
 LENGTHSCALE_PRIOR = (0.5, 1.0)
 """Length-scale prior ``(median, log std)`` of ``gaitbo lqr``'s MAP fits (``--lengthscale-prior``):
 the wide prior docs/lqr.md was measured with. The engine's default for a noisy objective is
-``(0.3, 0.5)`` (BENCHMARKS.md, "Length-scale prior"; measured there with the
+``(0.3, 0.5)`` (docs/design/priors.md, "The length-scale prior"; measured there with the
 engine's other defaults, not with ``gaitbo lqr``'s Matérn-5/2 and log-log tail)."""
 
 # Streams of the seed sequence of one run (see `_seeds`).
@@ -577,7 +579,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(["lqr", *argv])
     args.argv = argv
-    return int(args.func(args) or 0)
+    return run_command(args.func, args, "lqr")
 
 
 if __name__ == "__main__":  # pragma: no cover
