@@ -214,10 +214,52 @@ def journal_records(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     ]
 
 
-STRATEGIES = ("paper",)
-"""Gait-search strategies of :func:`run_bo`: ``"paper"``, GP-UCB on eq. 13 with Fox's shipped
-settings (the paper's experiment 3). A strategy is a set of extra BayesOpt ``settings`` and
-whether the trials' falls are told to the optimizer (``report_falls``)."""
+STRATEGIES = ("paper", "fall-aware", "safe")
+"""Gait-search strategies of :func:`run_bo` (``gaitbo fox --strategy``), each a set of BayesOpt
+settings over Fox's shipped ones (:data:`STRATEGY_SETTINGS`):
+
+* ``"paper"``: GP-UCB on eq. 13 with Fox's shipped settings, the paper's experiment 3; the
+  optimizer is not told the falls (they are recorded in each trial's details).
+* ``"fall-aware"``: the engine's default model and GP-UCB schedule on eq. 13, each trial's
+  falls told to the fall model (``falls=(k, 3)``), and a risk bound: once some evaluated gait
+  is believed to fall in at most :data:`FALL_RISK` of its runs, only such gaits are proposed.
+  The recommendation is the gait of best posterior mean among those with ``P(fall) <= 0.1``.
+* ``"safe"``: as ``"fall-aware"``, but the search starts from :data:`gaitbo.fox.HAND_TUNED`
+  instead of random gaits and the fall model presumes a fall likely (0.9 per run) far from the
+  gaits that walked, so the allowed region grows outward from the known walking gait.
+"""
+
+DEFAULT_STRATEGY = "paper"
+"""The strategy of ``gaitbo fox`` without ``--strategy``."""
+
+FALL_RISK = 0.1
+"""``max_fall_risk`` of the fall-aware strategies: the largest probability that one 12-s run
+of a proposed gait falls (a 3-run trial then falls with at most about 27 %)."""
+
+STRATEGY_SETTINGS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "fall-aware": {
+        "kappa_scale": None,
+        "output_transform": "auto",
+        "lengthscale_prior": None,
+        "direct_evals_per_dim": 250,
+        "lbfgs_starts": 5,
+        "max_fall_risk": FALL_RISK,
+    },
+    "safe": {
+        "kappa_scale": None,
+        "output_transform": "auto",
+        "lengthscale_prior": None,
+        "direct_evals_per_dim": 250,
+        "lbfgs_starts": 5,
+        "max_fall_risk": FALL_RISK,
+        "fall_prior_risk": 0.9,
+        "safe_points": [fox.HAND_TUNED.tolist()],
+        "n_init": 0,
+    },
+}
+"""The BayesOpt settings each strategy puts over :func:`run_bo`'s own (see :data:`STRATEGIES`);
+every strategy but ``"paper"`` also tells the optimizer each trial's falls."""
 
 
 def run_bo(
@@ -242,7 +284,7 @@ def run_bo(
     progress: Callable[[str], Any] | None = None,
     strategy: str = "paper",
     settings: dict[str, Any] | None = None,
-    report_falls: bool = False,
+    report_falls: bool | None = None,
 ) -> tuple[BayesOpt, list[dict[str, Any]]]:
     """Bayesian optimization of Fox's gait, ``evals`` evaluations in total.
 
@@ -253,9 +295,10 @@ def run_bo(
     the default start and random restarts, until the fifth refit. With ``journal``, an
     existing file is resumed (its settings win; ``settings`` that differ are refused) and
     every evaluation is appended. ``strategy``: one of :data:`STRATEGIES` (default
-    ``"paper"``). ``settings``: further :class:`gaitbo.Config` settings, applied over the
-    ones above. ``report_falls``: tell the optimizer each trial's falls, ``(falls, runs)``
-    (default ``False``: the paper's optimizer sees only eq. 13). ``progress(line)`` receives
+    ``"paper"``), whose :data:`STRATEGY_SETTINGS` go over the arguments above. ``settings``:
+    further :class:`gaitbo.Config` settings, applied over the strategy's. ``report_falls``:
+    tell the optimizer each trial's falls, ``(falls, runs)`` (default ``None``: every strategy
+    but ``"paper"`` does; the paper's optimizer sees only eq. 13). ``progress(line)`` receives
     one line per evaluation. The evaluations run through :func:`gaitbo.minimize`'s loop.
 
     Returns the optimizer and one record per evaluation (``x``, ``y``, ``speed``, ``falls``,
@@ -265,7 +308,9 @@ def run_bo(
         raise ValueError(f"strategy: unknown value {strategy!r}; expected one of {STRATEGIES}")
     if criterion not in CRITERIA:
         raise ValueError(f"criterion: unknown value {criterion!r}; expected one of {CRITERIA}")
-    extra = dict(settings or {})
+    extra = {**STRATEGY_SETTINGS[strategy], **(settings or {})}
+    if report_falls is None:
+        report_falls = strategy != "paper"
     unknown = sorted(set(extra) - set(SETTINGS))
     if unknown:
         raise ValueError(f"settings: unknown setting(s) {unknown}; expected names of gaitbo.Config")
@@ -475,7 +520,8 @@ def fig8_data(
     records: Sequence[dict[str, Any]], journal: str | os.PathLike[str] | None = None
 ) -> dict[str, np.ndarray]:
     """The numbers Fig. 8 draws, one entry per evaluation in evaluation order: ``speed`` (m/s,
-    measured), ``init`` (True for the random initial gaits), and the 95% interval the model
+    measured), ``init`` (True for the random initial gaits), ``falls`` (runs of the trial that
+    fell, of 3), and the 95% interval the model
     predicted for the measurement before the evaluation, ``lower``/``upper`` (m/s; NaN for the
     initial gaits), with ``band`` saying which interval it is.
 
@@ -511,6 +557,7 @@ def fig8_data(
     return {
         "speed": speed,
         "init": init,
+        "falls": np.array([int(r.get("falls", 0)) for r in records], dtype=int),
         "mean": mean,
         "lower": mean - z95 * sd,
         "upper": mean + z95 * sd,
@@ -526,11 +573,11 @@ def plot_fig8(
 ):
     """The paper's Fig. 8: the measured walking speed of every evaluation (red) with the 95%
     interval the model predicted for that measurement before the evaluation (blue bars), the
-    random initial gaits shaded grey. The legend states how many measurements fall outside
-    their interval. With ``journal`` the interval includes the model's measurement noise (see
-    :func:`fig8_data`); ``n_init`` is kept for callers (the initial gaits are read from the
-    records' ``source``)."""
-    from gaitbo.plotting import plot_predicted_band
+    random initial gaits shaded grey, trials in which the robot fell marked with a cross. The
+    legend states how many measurements fall outside their interval. With ``journal`` the
+    interval includes the model's measurement noise (see :func:`fig8_data`); ``n_init`` is kept
+    for callers (the initial gaits are read from the records' ``source``)."""
+    from gaitbo.plotting import legend_below, plot_predicted_band
 
     d = fig8_data(records, journal)
     speed = d["speed"]
@@ -547,9 +594,26 @@ def plot_fig8(
         observed_label="measured speed (eq. 13, 3 runs of 12 s)",
         title="Fox: Bayesian gait optimization (cf. paper Fig. 8)",
         highlight=d["init"],
-        highlight_label=f"initial random gaits ({int(d['init'].sum())})",
+        highlight_label=f"initial gaits ({int(d['init'].sum())})",
         ylim=(min(-0.05, float(np.nanmin(speed)) - 0.02), top),
     )
+    fell = d["falls"] > 0
+    if fell.any():
+        ax = fig.axes[0]
+        it = np.arange(1, len(speed) + 1)
+        ax.scatter(
+            it[fell],
+            speed[fell],
+            marker="x",
+            s=22,
+            lw=1.0,
+            color="black",
+            zorder=6,
+            label=f"a run fell ({int(fell.sum())} of {len(speed)} trials)",
+        )
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()  # redrawn with the fall marks
+        legend_below(ax)
     from gaitbo.plotting import save
 
     save(fig, path)
@@ -584,23 +648,33 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the design and the noise (0)")
     p.add_argument("--n-init", type=int, default=3, help="uniform random initial gaits (3)")
     p.add_argument(
+        "--strategy",
+        default=DEFAULT_STRATEGY,
+        choices=STRATEGIES,
+        help="paper: GP-UCB on eq. 13 (the paper's experiment); fall-aware: falls told to a "
+        "fall model that bounds the risk of each proposed gait; safe: fall-aware, starting "
+        f"from the hand-tuned gait ({DEFAULT_STRATEGY})",
+    )
+    p.add_argument(
         "--acquisition", default="gp-ucb", choices=("gp-ucb", "ucb", "ei", "pi"), help="(gp-ucb)"
     )
     p.add_argument("--kappa", type=float, help="fixed UCB exploration weight (for ucb)")
     p.add_argument(
-        "--kappa-scale", type=float, default=KAPPA_SCALE, help=f"GP-UCB nu ({KAPPA_SCALE})"
+        "--kappa-scale",
+        type=float,
+        help=f"GP-UCB nu (paper: {KAPPA_SCALE}; the other strategies: the engine's default)",
     )
     p.add_argument(
         "--direct-evals-per-dim",
         type=int,
-        default=DIRECT_EVALS_PER_DIM,
-        help=f"DIRECT budget of the acquisition search per dimension ({DIRECT_EVALS_PER_DIM})",
+        help="DIRECT budget of the acquisition search per dimension (paper: "
+        f"{DIRECT_EVALS_PER_DIM}; the other strategies: the engine's default)",
     )
     p.add_argument(
         "--lbfgs-starts",
         type=int,
-        default=LBFGS_STARTS,
-        help=f"L-BFGS-B refinements per acquisition search ({LBFGS_STARTS})",
+        help="L-BFGS-B refinements per acquisition search (paper: "
+        f"{LBFGS_STARTS}; the other strategies: the engine's default)",
     )
     p.add_argument("--resume", action="store_true", help="continue the journal in --out")
     p.add_argument("--out", type=Path, default=Path("results/fox"), help="(results/fox/)")
@@ -679,10 +753,17 @@ def run(args: argparse.Namespace) -> int:
     if journal.exists() and journal.stat().st_size > 0 and not args.resume:
         raise ValueError(f"--out: {journal} exists; pass --resume to continue it or another --out")
 
+    start = "the hand-tuned gait" if args.strategy == "safe" else f"{n_init} random"
     print(
-        f"gaitbo fox: {evals} evaluations ({n_init} random, then {args.acquisition}) of eq. 13 "
-        f"(3 runs x 12 s), seed {args.seed}, criterion {args.criterion}; journal {journal}"
+        f"gaitbo fox: {evals} evaluations ({start}, then {args.acquisition}, strategy "
+        f"{args.strategy}) of eq. 13 (3 runs x 12 s), seed {args.seed}, criterion "
+        f"{args.criterion}; journal {journal}"
     )
+    given = {
+        "kappa_scale": args.kappa_scale,
+        "direct_evals_per_dim": args.direct_evals_per_dim,
+        "lbfgs_starts": args.lbfgs_starts,
+    }
     t0 = time.perf_counter()
     opt, records = run_bo(
         evals=evals,
@@ -690,15 +771,15 @@ def run(args: argparse.Namespace) -> int:
         n_init=n_init,
         acquisition=args.acquisition,
         kappa=args.kappa,
-        kappa_scale=args.kappa_scale,
-        direct_evals_per_dim=args.direct_evals_per_dim,
-        lbfgs_starts=args.lbfgs_starts,
         criterion=args.criterion,
         journal=journal,
         progress=lambda s: print(s, flush=True),
+        strategy=args.strategy,
+        settings={k: v for k, v in given.items() if v is not None},
     )
     t_bo = time.perf_counter() - t0
     x_rec, mean_rec, std_rec = opt.recommend()
+    p_fall_rec = float(opt.fall_probability(x_rec[None])[0])
     speeds = np.array([r["speed"] for r in records])
     ib = int(np.argmax(speeds))
     i_rec = int(np.argmin([np.max(np.abs(np.asarray(r["x"]) - x_rec)) for r in records]))
@@ -709,7 +790,9 @@ def run(args: argparse.Namespace) -> int:
     t_check = time.perf_counter() - t0
     print(
         f"recommended gait (evaluation {i_rec + 1}, lowest posterior mean): measured "
-        f"{speeds[i_rec]:.3f} m/s; {check_seeds} x {check_duration:g} s walk: mean "
+        f"{speeds[i_rec]:.3f} m/s"
+        + ("" if math.isnan(p_fall_rec) else f", P(fall) per run {p_fall_rec:.3f}")
+        + f"; {check_seeds} x {check_duration:g} s walk: mean "
         f"{check['mean_speed']:.3f} m/s, {check['falls']} falls"
     )
     print(
@@ -749,6 +832,7 @@ def run(args: argparse.Namespace) -> int:
         "command": "gaitbo fox",
         "settings": {
             "evals": evals,
+            "strategy": args.strategy,
             "seed": int(opt.seed),
             "n_init": n_init,
             "acquisition": opt.acquisition,
@@ -767,6 +851,8 @@ def run(args: argparse.Namespace) -> int:
         "speeds": speeds.tolist(),
         "falls": [r["falls"] for r in records],
         "walked_fraction": float(np.mean([r["falls"] == 0 for r in records])),
+        "trials_with_fall": int(sum(r["falls"] > 0 for r in records)),
+        "runs_fallen": int(sum(r["falls"] for r in records)),
         "recommended": {
             "x": x_rec.tolist(),
             "params": dict(zip(fox.PARAMETER_NAMES, x_rec.tolist())),
@@ -774,6 +860,7 @@ def run(args: argparse.Namespace) -> int:
             "posterior_mean_speed": -mean_rec,
             "posterior_std": std_rec,
             "measured_speed": float(speeds[i_rec]),
+            "p_fall_per_run": None if math.isnan(p_fall_rec) else p_fall_rec,
             "check": check,
         },
         "best_observed": {
