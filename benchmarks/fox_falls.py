@@ -328,6 +328,42 @@ def report(out: str | os.PathLike[str], methods: list[str] | None = None) -> str
     return "\n".join(lines)
 
 
+def figure(out: str | os.PathLike[str], methods: list[str], path: str | os.PathLike[str]) -> None:
+    """Speed and falls per trial of ``methods`` (the default protocol's records in ``out``):
+    the median over seeds of each trial's measured speed (eq. 13, m/s) with the quartiles
+    shaded, and the share of seeds in which trial k fell (a run of 3 or more), averaged over
+    a window of 9 trials. Saved as PNG."""
+    from gaitbo.plotting import legend_below, save, style
+
+    recs = [r for r in load(out) if r["evals"] == 100 and r["check_seeds"] == 5]
+    with style() as plt:
+        fig, (top, bot) = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True)
+        for m in methods:
+            rs = [r for r in recs if r["method"] == m]
+            if not rs:
+                raise ValueError(f"methods: no records of {m!r} in {out}")
+            v = np.array([r["speeds"] for r in rs], dtype=float)
+            f = np.array([[k > 0 for k in r["falls"]] for r in rs], dtype=float)
+            k = np.arange(1, v.shape[1] + 1)
+            q1, med, q3 = np.percentile(v, [25, 50, 75], axis=0)
+            (line,) = top.plot(k, med, lw=1.4, label=f"{m} ({len(rs)} seeds)")
+            top.fill_between(k, q1, q3, color=line.get_color(), alpha=0.15, lw=0)
+            w = 9
+            # A centred mean over the trials that exist (fewer at both ends).
+            share = np.convolve(f.mean(axis=0), np.ones(w), mode="same") / np.convolve(
+                np.ones(len(k)), np.ones(w), mode="same"
+            )
+            bot.plot(k, share, lw=1.4, color=line.get_color())
+        top.set_ylabel("speed of trial k (m/s)\nmedian, quartiles shaded")
+        bot.set_ylabel("share of seeds whose\ntrial k fell (window 9)")
+        bot.set_xlabel("trial k")
+        bot.set_ylim(0, 1)
+        top.set_title("Fox: speed and falls per trial (100 trials, eq. 13 over 3 runs of 12 s)")
+        fig.tight_layout()
+        legend_below(bot, *top.get_legend_handles_labels()[:1])
+        save(fig, path)
+
+
 def _seed_text(seeds: list[int]) -> str:
     if seeds and seeds == list(range(seeds[0], seeds[-1] + 1)):
         return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
@@ -367,11 +403,20 @@ def main(argv: list[str] | None = None) -> int:
         help="start no new run after this many minutes (the rest resumes next time)",
     )
     ap.add_argument("--report", action="store_true", help="only print the table")
+    ap.add_argument(
+        "--figure",
+        type=Path,
+        help="only draw speed and falls per trial of --methods to this PNG",
+    )
     args = ap.parse_args(argv)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     try:
         if args.report:
             print(report(args.out))
+            return 0
+        if args.figure is not None:
+            figure(args.out, [m for m in args.methods.split(",") if m], args.figure)
+            print(f"wrote {args.figure}")
             return 0
         methods = [m for m in args.methods.split(",") if m]
         for m in methods:

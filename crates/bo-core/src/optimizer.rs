@@ -912,18 +912,21 @@ impl Optimizer {
             .deterministic()
             .then(|| Rng::from_stream(self.cfg.seed, STREAM_DUPLICATE + t as u64));
         let shaping = clf.filter(|_| self.cfg.fall.shapes_search());
-        // The bound applies once some evaluated point meets it (from the start when safe
-        // points are known): before, every point is believed risky and the bound would only
-        // steer the search to the least risky corner, away from what the objective learned.
+        // Without safe points, the bound never excludes the safest evaluated point: it is
+        // max(max_fall_risk, the lowest P(fall) of an evaluated point). Before any gait walked,
+        // every gait is believed risky, and a strict bound would only steer the search to the
+        // least risky corner, away from what the objective has learned. Safe points are
+        // known to walk: there the bound holds from the first trial.
         let fall_cfg = match (shaping, self.cfg.fall.max_risk) {
             (Some(c), Some(r)) if self.cfg.safe_points.is_empty() => {
                 let mut ws = c.workspace();
-                let met = self
+                let safest = self
                     .fall_xu
                     .chunks_exact(self.d)
-                    .any(|u| c.prob(u, &mut ws) <= r);
+                    .map(|u| c.prob(u, &mut ws))
+                    .fold(f64::INFINITY, f64::min);
                 FallConfig {
-                    max_risk: met.then_some(r),
+                    max_risk: Some(r.max(safest)),
                     ..self.cfg.fall.clone()
                 }
             }
