@@ -17,6 +17,10 @@ byte-order mark, each line ending in ``\\n``:
 ``{"type": "measurement", "id": 3, "run": 1, "value": 0.41, "status": "ok" | "failed", ...}``
     One run of a trial that is measured several times (``gaitbo session``), written the moment
     the operator enters it; the trial's ``tell`` (with the mean) follows after the last run.
+    ``fell`` (``true``/``false``, optional) says whether the robot fell in that run.
+``{"type": "fall", "id": 3, "run": 1, "fell": true, "time": ...}``
+    The operator's answer to "did the robot fall in run 1 of trial 3?" (``gaitbo session``
+    asks it after the run's value was recorded); it sets that measurement's ``fell``.
 ``{"type": "lab", ...}``
     The lab set-up of ``gaitbo suggest``/``session`` (parameter units, the objective's name,
     unit, direction and runs per trial, prior data); the last one (or the header's ``lab``)
@@ -154,7 +158,8 @@ class Trial:
     told: str | None = None
     duration: float | None = None
     seq: int | None = None  # position of the tell in the file: the order results arrived
-    measurements: list[dict[str, Any]] = field(default_factory=list)  # runs, in run order
+    # Runs, in run order: run, value, status, reason, time, fell (True/False/None: unanswered)
+    measurements: list[dict[str, Any]] = field(default_factory=list)
     corrections: list[dict[str, Any]] = field(default_factory=list)  # retract/amend, in order
     claimed_by: str | None = None  # owner ("host:pid") of the claim in force
     claimed_at: str | None = None  # time of that claim
@@ -346,6 +351,16 @@ def _falls(rec: dict[str, Any]) -> tuple[int, int] | None:
     ):
         raise _Bad(f"falls must be [k, m] with 0 <= k <= m and m >= 1, got {v!r}")
     return (int(v[0]), int(v[1]))
+
+
+def _fell(rec: dict[str, Any], required: bool) -> bool | None:
+    """``fell`` of a measurement (optional) or fall record (required): ``true``/``false``."""
+    v = rec.get("fell")
+    if v is None and not required:
+        return None
+    if not isinstance(v, bool):
+        raise _Bad(f"{rec['type']} of trial {rec['id']} has fell = {v!r}; need true or false")
+    return v
 
 
 def _opt_dict(rec: dict[str, Any], key: str) -> dict[str, Any] | None:
@@ -659,6 +674,8 @@ class _Reader:
             self._tell(n, rec)
         elif kind == "measurement":
             self._measurement(n, rec)
+        elif kind == "fall":
+            self._fall(n, rec)
         elif kind in ("retract", "amend"):
             self._correction(n, rec)
         elif kind in ("claim", "release"):
@@ -772,9 +789,34 @@ class _Reader:
                 "status": status,
                 "reason": _opt_str(rec, "reason"),
                 "time": rec.get("time"),
+                "fell": _fell(rec, required=False),
             }
         )
         trial.measurements.sort(key=lambda m: m["run"])
+
+    def _fall(self, n: int, rec: dict[str, Any]) -> None:
+        tid = _tid(rec)
+        run = rec.get("run")
+        if not _is_int(run) or run < 1:
+            raise _Bad(f"fall of trial {tid} has run = {run!r}; need an integer >= 1")
+        fell = _fell(rec, required=True)
+        trial = self._ref(n, tid)
+        if trial is None:
+            self.warn(n, f"fall answer for unknown trial {tid}; skipped")
+            return
+        if trial.status != "pending":
+            self.warn(n, f"fall answer for finished trial {tid} (run {run}); skipped")
+            return
+        m = next((m for m in trial.measurements if m["run"] == run), None)
+        if m is None:
+            self.warn(
+                n, f"fall answer for trial {tid} run {run}, which has no measurement; skipped"
+            )
+            return
+        if m["fell"] is not None:
+            self.warn(n, f"trial {tid} run {run}: fall answered twice; the first answer is kept")
+            return
+        m["fell"] = fell
 
     def _correction(self, n: int, rec: dict[str, Any]) -> None:
         tid = _tid(rec)
@@ -884,8 +926,10 @@ class Journal:
         value: float | None,
         status: str = "ok",
         reason: str | None = None,
+        fell: bool | None = None,
     ) -> None:
-        """Record run ``run`` (1, 2, ...) of pending trial ``tid``: its value or a failure."""
+        """Record run ``run`` (1, 2, ...) of pending trial ``tid``: its value or a failure, and
+        ``fell`` (whether the robot fell in it) when known already."""
         rec: dict[str, Any] = {
             "type": "measurement",
             "id": int(tid),
@@ -895,7 +939,15 @@ class Journal:
         }
         if reason is not None:
             rec["reason"] = reason
+        if fell is not None:
+            rec["fell"] = bool(fell)
         rec["time"] = _now()
+        self._append(rec)
+
+    def fall(self, tid: int, run: int, fell: bool) -> None:
+        """Record whether the robot fell in run ``run`` of pending trial ``tid`` (the run's
+        ``measurement`` is recorded already)."""
+        rec = {"type": "fall", "id": int(tid), "run": int(run), "fell": bool(fell), "time": _now()}
         self._append(rec)
 
     def lab(self, setup: dict[str, Any]) -> None:
