@@ -7,15 +7,23 @@ Six commands share one journal (see ``docs/robot.md`` for the guide):
     pending, ``suggest`` prints that trial again; ``--new`` / ``--batch N`` hand out more.
 ``gaitbo observe --journal trials.jsonl --value V`` (or ``--runs V1 V2 V3``, or ``--failed``)
     Record the measured result of the oldest pending trial (or ``--id K``). Runs a session
-    recorded for that trial before are merged with the given ones.
+    recorded for that trial before are merged with the given ones. ``--falls K/M``: K of the
+    M runs fell (the fall model of :class:`gaitbo.BayesOpt` learns from it).
 ``gaitbo status --journal trials.jsonl``
     The table of trials and the current recommendation (``--json`` for scripts).
 ``gaitbo session --space space.toml --journal trials.jsonl``
     Interactive: asks the operator for every run of every trial at a prompt and records each
-    answer the moment it is typed; closing the terminal at any point loses nothing.
+    answer the moment it is typed; closing the terminal at any point loses nothing. When the
+    space file's ``[falls]`` has ``ask = true``, it also asks after each run whether the
+    robot fell (one key; ``--no-falls`` switches the question off).
 ``gaitbo retract --journal trials.jsonl --id K`` / ``gaitbo amend --journal ... --id K --value V``
     Append-only corrections: the trial's result is withdrawn or replaced; ``status`` and the
     model use the corrected data, the original records stay in the journal.
+
+A space file's ``[falls]`` table also names gaits known to walk (``[[falls.safe]]``, one value
+per parameter by name): the ``safe_points`` setting of a new journal, evaluated first.
+``status`` shows the falls so far and, once trials reported falls, the fall model's P(fall)
+per run of each trial, of the next suggestion and of the recommendation.
 
 Values are entered in the user's direction (``maximize`` a walking speed): the journal's ``y``
 is the value the minimizer sees (negated for ``maximize``), ``info.measured`` the value as
@@ -99,6 +107,7 @@ __all__ = [
     "cmd_suggest",
     "load_space",
     "main",
+    "parse_falls",
     "parse_integer",
     "parse_number",
     "parse_space",
@@ -137,6 +146,11 @@ OPTIMIZER_KEYS: dict[str, tuple[type, ...]] = {
     "min_noise_variance": (int, float),
     "lengthscale_prior": (str, list),
     "noise_prior": (str, list),
+    "fall_model": (str,),
+    "fall_weight": (bool,),
+    "max_fall_risk": (int, float),
+    "fall_prior_risk": (int, float),
+    "recommend_fall_risk": (int, float),
 }
 DIRECTIONS = ("maximize", "minimize")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -221,6 +235,26 @@ def parse_integer(text: str, what: str = "value") -> int:
     raise ValueError(f"{what}: not an integer: {text!r}{why}")
 
 
+_FALLS = re.compile(r"([0-9]+)/([0-9]+)")
+
+
+def parse_falls(text: str, what: str = "--falls") -> tuple[int, int]:
+    """``text`` as a fall count ``K/M`` (K of M runs fell): ASCII digits, ``0 <= K <= M``,
+    ``M >= 1`` (surrounding spaces ignored); ``ValueError`` naming ``what`` and the text."""
+    m = _FALLS.fullmatch(text.strip())
+    if m is None:
+        raise ValueError(
+            f"{what}: need K/M (K of M runs fell, e.g. 1/3 for one fall in three runs), "
+            f"got {text!r}"
+        )
+    k, n = int(m[1]), int(m[2])
+    if n < 1:
+        raise ValueError(f"{what}: {text!r} counts no runs; M must be at least 1")
+    if k > n:
+        raise ValueError(f"{what}: {text!r} has more falls than runs; need K <= M")
+    return k, n
+
+
 def _integer_arg(text: str) -> int:
     """argparse ``type=`` for trial ids and counts (``parse_integer``)."""
     try:
@@ -270,12 +304,16 @@ class Objective:
 
 @dataclass(frozen=True)
 class Space:
-    """A parsed space file: parameters (in file order), the objective, optimizer settings."""
+    """A parsed space file: parameters (in file order), the objective, optimizer settings
+    (known safe gaits as ``safe_points``), and whether the session asks about falls."""
 
     parameters: tuple[Parameter, ...]
     objective: Objective
     optimizer: dict[str, Any] = field(default_factory=dict)
     source: str = "space.toml"
+    #: ``[falls] ask``: the robot can fall, so ``gaitbo session`` asks after each run whether
+    #: it fell (default ``False``: no question, as for a robot without a notion of falling).
+    ask_falls: bool = False
 
     @property
     def names(self) -> list[str]:
@@ -300,7 +338,7 @@ class Space:
                 "runs": self.objective.runs,
             },
             "space_file": self.source,
-        }
+        } | ({"falls": {"ask": True}} if self.ask_falls else {})
 
     @classmethod
     def from_journal(cls, contents: Contents) -> Space:
@@ -334,6 +372,9 @@ class Space:
                 str(o.get("direction", "minimize")),
                 int(o.get("runs", 1)),
             )
+            ask_falls = (lab.get("falls") or {}).get("ask", False)
+            if not isinstance(ask_falls, bool):
+                raise ValueError(f"falls.ask is {ask_falls!r}, not true or false")
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise JournalError(
                 contents.path or "?",
@@ -348,7 +389,7 @@ class Space:
                 f"{[p.name for p in params]} (header {names}), direction {obj.direction!r}, "
                 f"runs {obj.runs}",
             )
-        return cls(params, obj, {}, source=str(lab.get("space_file", "")))
+        return cls(params, obj, {}, source=str(lab.get("space_file", "")), ask_falls=ask_falls)
 
 
 def _is_number(v: Any) -> bool:
@@ -372,7 +413,7 @@ def parse_space(data: dict[str, Any], source: str = "space.toml") -> Space:
 
     Raises ``ValueError`` naming the file, the key and the offending value.
     """
-    top = _check_keys(source, data, ("parameters", "objective", "optimizer"))
+    top = _check_keys(source, data, ("parameters", "objective", "optimizer", "falls"))
     if "parameters" not in top:
         raise ValueError(f"{source}: no [parameters] table; add e.g. [parameters.x] low=0 high=1")
     ptable = _check_keys(f"{source} [parameters]", top["parameters"], list(top["parameters"]))
@@ -421,20 +462,68 @@ def parse_space(data: dict[str, Any], source: str = "space.toml") -> Space:
     objective = Objective(o.get("name", "objective"), o.get("unit", ""), direction, runs)
 
     where = f"{source} [optimizer]"
+    if isinstance(top.get("optimizer"), dict) and "safe_points" in top["optimizer"]:
+        raise ValueError(
+            f"{where}: safe_points = {top['optimizer']['safe_points']!r}: name the known safe "
+            "gaits as [[falls.safe]] tables instead, one value per parameter by name"
+        )
     opt = dict(_check_keys(where, top.get("optimizer", {}), list(OPTIMIZER_KEYS)))
     for key, value in opt.items():
         types = OPTIMIZER_KEYS[key]
-        if isinstance(value, bool) or not isinstance(value, types):
-            kind = " or ".join(t.__name__ for t in types)
+        if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
+            kind = " or ".join("true or false" if t is bool else t.__name__ for t in types)
             raise ValueError(f"{where}: {key} must be {kind}, got {value!r}")
     if opt.get("on_error") == "raise":
         raise ValueError(
             f"{where}: on_error = 'raise' would stop the lab loop at the first failed trial; "
             "use 'penalize' (default) or 'skip'"
         )
-    space = Space(tuple(params), objective, opt, source=source)
+    ask_falls, safe = _parse_falls_table(source, top.get("falls", {}), params)
+    if safe:
+        opt["safe_points"] = safe
+    space = Space(tuple(params), objective, opt, source=source, ask_falls=ask_falls)
     _build(space, journal=None)  # let BayesOpt check the optimizer values now, with the file named
     return space
+
+
+def _parse_falls_table(
+    source: str, table: Any, params: Sequence[Parameter]
+) -> tuple[bool, list[list[float]]]:
+    """``[falls]`` of a space file: ``(ask, safe points)``. ``ask`` makes ``gaitbo session``
+    ask after each run whether the robot fell; each ``[[falls.safe]]`` table is a gait known
+    to walk, one value per parameter by name, inside the bounds (the ``safe_points``
+    setting, in parameter order)."""
+    where = f"{source} [falls]"
+    falls = _check_keys(where, table, ("ask", "safe"))
+    ask = falls.get("ask", False)
+    if not isinstance(ask, bool):
+        raise ValueError(f"{where}: ask must be true or false, got {ask!r}")
+    safe = falls.get("safe", [])
+    if not isinstance(safe, list) or not all(isinstance(p, dict) for p in safe):
+        raise ValueError(
+            f"{where}: safe must be [[falls.safe]] tables (a known safe gait each, one value "
+            f"per parameter by name, e.g. {params[0].name} = {params[0].low!r}), got {safe!r}"
+        )
+    names = [p.name for p in params]
+    points: list[list[float]] = []
+    for k, point in enumerate(safe, 1):
+        at = f"{source} [[falls.safe]] table {k}"
+        _check_keys(at, point, names)
+        missing = [n for n in names if n not in point]
+        if missing:
+            raise ValueError(
+                f"{at}: missing {', '.join(missing)}; a safe gait gives every parameter a value"
+            )
+        for p in params:
+            v = point[p.name]
+            if not _is_number(v) or not math.isfinite(v):
+                raise ValueError(f"{at}: {p.name} must be a finite number, got {v!r}")
+            if not p.low <= v <= p.high:
+                raise ValueError(
+                    f"{at}: {p.name} = {v!r} is outside its bounds [{p.low!r}, {p.high!r}]"
+                )
+        points.append([float(point[n]) for n in names])
+    return ask, points
 
 
 def _toml_module() -> Any:
@@ -512,7 +601,8 @@ def _resume(
     (then the engine journals the change)."""
     changes = _setting_changes(contents, settings) if settings else []
     if changes and not allow_changes:
-        diff = ", ".join(f"{k}: {old!r} in the journal, {new!r} in the space file"
+        named = {"safe_points": "safe_points (the [[falls.safe]] gaits)"}
+        diff = ", ".join(f"{named.get(k, k)}: {old!r} in the journal, {new!r} in the space file"
                          for k, old, new in changes)  # fmt: skip
         raise ValueError(
             f"space: the [optimizer] settings differ from those {journal} was recorded with "
@@ -560,12 +650,45 @@ def _tell(
     failed: bool,
     reason: str | None,
     extra: dict[str, Any] | None = None,
+    falls: tuple[int, int] | None = None,
 ) -> None:
-    """Record trial ``t``'s result: ``value`` in the user's direction, or a failure."""
+    """Record trial ``t``'s result: ``value`` in the user's direction, or a failure; ``falls``
+    ``(k, m)``: k of m runs fell (``None``: not reported)."""
     info = _result_info(run.space.objective, value, runs, extra)
     y = None if failed or value is None else run.space.objective.sign * value
-    run.opt.tell(t.x, y, id=t.id, failed=failed, reason=reason if failed else None, info=info)
+    run.opt.tell(
+        t.x, y, id=t.id, failed=failed, reason=reason if failed else None, info=info, falls=falls
+    )
     _WROTE[0] = True
+
+
+def _session_falls(t: Trial) -> tuple[int, int]:
+    """``(k, m)`` of a pending trial's recorded runs: k fell, m have a fall answer."""
+    answered = [m["fell"] for m in t.measurements if m.get("fell") is not None]
+    return sum(answered), len(answered)
+
+
+def _merge_falls(
+    t: Trial, given: tuple[int, int] | None, n_given: int | None, failed: bool
+) -> tuple[int, int] | None:
+    """The fall count of a trial recorded now: the session's answers for its recorded runs plus
+    ``given`` (``--falls K/M``) for the ``n_given`` runs of the command line (``None`` with
+    ``--value``/``--failed`` and no runs). M must equal ``n_given`` (at least it, for a failed
+    trial, whose last run may have no value), so that no run is counted twice or left out."""
+    ks, ms = _session_falls(t)
+    if given is None:
+        return (ks, ms) if ms else None
+    k, m = given
+    if n_given is not None and (m < n_given if failed else m != n_given):
+        runs = f"{n_given} run{'s' if n_given != 1 else ''}"
+        also = (
+            f"; the fall answers of the {ms} runs gaitbo session recorded are added" if ms else ""
+        )
+        raise ValueError(
+            f"--falls: '{k}/{m}' counts {m} runs, but --runs gives {runs}; --falls counts "
+            f"the runs of this command (e.g. K/{n_given}){also}"
+        )
+    return ks + k, ms + m
 
 
 def _result_info(
@@ -578,6 +701,15 @@ def _result_info(
         info["measured"] = value
     info.update(extra or {})
     return info
+
+
+def _p_fall(opt: BayesOpt, X: Sequence[Sequence[float]]) -> list[float | None]:
+    """P(fall) per run at each point of the fitted fall model; ``None`` while there is none
+    (no trial reported falls, or ``fall_model = "none"``)."""
+    if not len(X):
+        return []
+    p = opt.fall_probability(np.asarray(X, dtype=float))
+    return [float(v) if math.isfinite(v) else None for v in p]
 
 
 def _recommend(opt: BayesOpt) -> tuple[np.ndarray, float, float] | None:
@@ -664,6 +796,8 @@ def _space_differences(file_space: Space, space: Space) -> tuple[list[str], list
     recorded: list[str] = []
     if fo.runs != jo.runs:
         recorded.append(f"runs per trial {jo.runs} -> {fo.runs}")
+    if file_space.ask_falls != space.ask_falls:
+        recorded.append(f"the fall question {'on' if file_space.ask_falls else 'off'}")
     if not refused and any(
         a.description != b.description for a, b in zip(file_space.parameters, space.parameters)
     ):
@@ -974,6 +1108,7 @@ def _trial_json(space: Space, t: Trial) -> dict[str, Any]:
         "y": t.y,
         "reason": t.reason,
         "runs": (t.info or {}).get("runs"),
+        "falls": list(t.falls) if t.falls is not None else None,
         "info": t.info,
         "measurements": t.measurements,
         "corrections": t.corrections,
@@ -999,6 +1134,10 @@ def _recommendation(run: _Run) -> dict[str, Any] | None:
         "mean": run.space.objective.sign * mean,
         "std": std,
         "direction": run.space.objective.direction,
+        # P(fall) per run at the recommended gait (None without a fall model); the engine
+        # recommends among the gaits with P(fall) <= fall_risk_limit, if there is any.
+        "p_fall": _p_fall(run.opt, [x])[0],
+        "fall_risk_limit": float(run.opt.recommend_fall_risk),
     }
 
 
@@ -1012,9 +1151,27 @@ def _rec_lines(run: _Run, rec: dict[str, Any] | None) -> list[str]:
         f"recommendation ({where}): {obj.name} {rec['mean']:.4g} +/- {rec['std']:.2g}{unit}"
         f" (posterior mean +/- std, {obj.direction})"
     )
+    p = rec.get("p_fall")
+    if p is not None:
+        head += f", P(fall) {_p_text(p)} per run"
+        if p > rec["fall_risk_limit"]:
+            head += (
+                f" (no evaluated gait has P(fall) <= {rec['fall_risk_limit']:g} yet: this "
+                "is the least risky one)"
+            )
     return [head] + [
         "  " + line for line in _param_lines(run.space, list(rec["parameters"].values()))
     ]
+
+
+def _falls_text(falls: tuple[int, int]) -> str:
+    k, m = falls
+    return f"falls: {k} of {m} run{'s' if m != 1 else ''} fell"
+
+
+def _p_text(p: float) -> str:
+    """A probability for a message: two significant digits, ``< 0.001`` near 0."""
+    return "< 0.001" if p < 0.001 else f"{p:.2g}"
 
 
 def _print_json(obj: Any) -> None:
@@ -1058,6 +1215,7 @@ def cmd_suggest(args: argparse.Namespace) -> int:
             shown, new = free, False
         else:
             shown, new = _new_trials(run, args.journal, max(n_new, 1)), True
+        p_fall = _p_fall(run.opt, [t.x for t in shown])
     obj = run.space.objective
     if args.json:
         _print_json(
@@ -1065,8 +1223,13 @@ def cmd_suggest(args: argparse.Namespace) -> int:
                 "journal": args.journal,
                 "new": new,
                 "trials": [
-                    {"id": t.id, "source": t.source, "parameters": _params(run.space, t.x)}
-                    for t in shown
+                    {
+                        "id": t.id,
+                        "source": t.source,
+                        "parameters": _params(run.space, t.x),
+                        "p_fall": p,
+                    }
+                    for t, p in zip(shown, p_fall)
                 ],
                 "objective": {"name": obj.name, "unit": obj.unit, "runs": obj.runs},
             }
@@ -1079,11 +1242,14 @@ def cmd_suggest(args: argparse.Namespace) -> int:
         print(f"# trial {t.id} ({t.source}, {state})")
         for line in _param_lines(run.space, t.x):
             print(line)
+        if p_fall[k] is not None:
+            print(f"# P(fall) {_p_text(p_fall[k])} per run (the fall model's estimate)")
     runs = f"{obj.runs} runs, " if obj.runs > 1 else ""
     ids = f" --id {shown[0].id}" if len(shown) > 1 or held else ""
+    falls = f" --falls K/{obj.runs}" if run.space.ask_falls else ""
     print(
         f"# measure {obj.label()} ({runs}{obj.direction}), then: gaitbo observe --journal "
-        f"{args.journal}{ids} {'--runs V1 V2 ...' if obj.runs > 1 else '--value V'}"
+        f"{args.journal}{ids} {'--runs V1 V2 ...' if obj.runs > 1 else '--value V'}{falls}"
     )
     return 0
 
@@ -1137,6 +1303,7 @@ def cmd_observe(args: argparse.Namespace) -> int:
         raise ValueError("--reason goes with --failed")
     if args.force and args.id is None:
         raise ValueError("--force goes with --id (the trial to record although it is claimed)")
+    given_falls = None if args.falls is None else parse_falls(args.falls)
     extra = _parse_info(args.info)
     me = _owner()
     with _locked(args.journal):
@@ -1189,12 +1356,14 @@ def cmd_observe(args: argparse.Namespace) -> int:
             reason = args.reason or (
                 f"run {bad[0]['run']}: {bad[0]['reason'] or 'failed'}" if bad else "failed"
             )
+        n_given = None if args.runs is None else len(args.runs)
+        falls = _merge_falls(t, given_falls, n_given, failed)
         if runs is not None and len(runs) != obj.runs:
             print(
                 f"gaitbo observe: note: {len(runs)} runs in all, the space asks for {obj.runs}",
                 file=sys.stderr,
             )
-        _tell(run, t, None if failed else value, runs, failed, reason, extra)
+        _tell(run, t, None if failed else value, runs, failed, reason, extra, falls)
         run.contents = read_journal(args.journal)
         rec = _recommendation(run)
     done = run.trial(t.id)
@@ -1217,6 +1386,8 @@ def cmd_observe(args: argparse.Namespace) -> int:
             how = f" (mean of {', '.join(_show(v) for v in runs)}"
             how += f"; the first {len(before)} recorded earlier)" if before else ")"
         print(f"trial {t.id}: recorded {obj.name} = {_show(value)}{unit}{how}")
+    if falls is not None:
+        print(f"  {_falls_text(falls)}")
     print(_rec_lines(run, rec)[0] + "; `gaitbo status` shows its parameters")
     return 0
 
@@ -1275,6 +1446,14 @@ def cmd_amend(args: argparse.Namespace) -> int:
         raise ValueError("give one of --value V, --runs V1 V2 ..., --failed")
     if args.reason is not None and not args.failed:
         raise ValueError("--reason goes with --failed")
+    given_falls = None if args.falls is None else parse_falls(args.falls)
+    if given_falls is not None and args.runs is not None:
+        n = len(args.runs)
+        if given_falls[1] < n if args.failed else given_falls[1] != n:
+            raise ValueError(
+                f"--falls: {args.falls.strip()!r} counts {given_falls[1]} runs, but --runs "
+                f"gives {n}; give K/{n}"
+            )
     extra = _parse_info(args.info)
     with _locked(args.journal):
         run = _open(args.journal)
@@ -1289,7 +1468,10 @@ def cmd_amend(args: argparse.Namespace) -> int:
         info = _result_info(obj, None if args.failed else value, runs, {**kept, **extra})
         y = None if args.failed else obj.sign * float(value)  # type: ignore[arg-type]
         reason = (args.reason or "failed") if args.failed else None
-        run.opt.amend(t.id, y, failed=args.failed, reason=reason, info=info)
+        # Without --falls the trial keeps its fall count (given again, so that the record says
+        # what is in force, as the journal's reader keeps it).
+        falls = given_falls if given_falls is not None else t.falls
+        run.opt.amend(t.id, y, failed=args.failed, reason=reason, info=info, falls=falls)
         _WROTE[0] = True
         run = _open(args.journal, read_only=True)
         rec = _recommendation(run)
@@ -1299,6 +1481,9 @@ def cmd_amend(args: argparse.Namespace) -> int:
         _print_json({"trial": _trial_json(run.space, done), "recommendation": rec})
         return 0
     print(f"trial {t.id}: amended: {was} -> {_describe(run.space, done)}")
+    if given_falls is not None:
+        old = f"{t.falls[0]}/{t.falls[1]}" if t.falls else "none reported"
+        print(f"  falls: {old} -> {given_falls[0]}/{given_falls[1]} (K/M: K of M runs fell)")
     for line in _rec_lines(run, rec):
         print(line)
     return 0
@@ -1321,14 +1506,40 @@ def _status_word(space: Space, t: Trial) -> str:
     return "ok" + amended
 
 
+def _falls_summary(contents: Contents) -> dict[str, int]:
+    """Falls of the finished trials (retracted ones left out): how many reported falls, how
+    many of those fell at least once, and their runs and fallen runs."""
+    counts = [t.falls for t in contents.finished if t.falls is not None]
+    return {
+        "trials": len(counts),
+        "trials_with_fall": sum(k > 0 for k, _m in counts),
+        "runs": sum(m for _k, m in counts),
+        "runs_fell": sum(k for k, _m in counts),
+    }
+
+
+def _falls_cell(t: Trial) -> str:
+    """A trial's falls for the table: ``K/M``; a pending trial's session answers so far."""
+    if t.falls is not None and t.status != "pending":
+        return f"{t.falls[0]}/{t.falls[1]}"
+    k, m = _session_falls(t)
+    return f"{k}/{m} so far" if t.status == "pending" and m else ""
+
+
 def cmd_status(args: argparse.Namespace) -> int:
-    """Print the table of trials and the current recommendation."""
+    """Print the table of trials and the current recommendation, with the falls so far and,
+    with a fall model, each trial's P(fall) per run."""
     with _locked(args.journal):
         run = _open(args.journal, read_only=True)
         rec = _recommendation(run)
     space, obj = run.space, run.space.objective
     contents = run.contents
     trials = contents.trials
+    p_fall = _p_fall(run.opt, [t.x for t in trials])
+    falls = _falls_summary(contents)
+    pending = [t for t in contents.pending if t.claimed_by is None] or contents.pending
+    nxt = pending[0] if pending else None
+    p_next = p_fall[trials.index(nxt)] if nxt is not None else None
     if args.json:
         _print_json(
             {
@@ -1343,7 +1554,9 @@ def cmd_status(args: argparse.Namespace) -> int:
                     "direction": obj.direction,
                     "runs": obj.runs,
                 },
-                "trials": [_trial_json(space, t) for t in trials],
+                "trials": [_trial_json(space, t) | {"p_fall": p} for t, p in zip(trials, p_fall)],
+                "falls": falls,
+                "next": None if nxt is None else {"trial": nxt.id, "p_fall": p_next},
                 "n_finished": len(contents.finished),
                 "n_pending": len(contents.pending),
                 "n_retracted": len(contents.retracted),
@@ -1357,14 +1570,21 @@ def cmd_status(args: argparse.Namespace) -> int:
     header = ["id", "source"] + [
         f"{p.name} [{p.unit}]" if p.unit else p.name for p in space.parameters
     ]
-    header += [obj.label(), "status"]
+    header += [obj.label()]
     columns = [
         _column([t.x[i] for t in trials], PARAMETER_PRINT_TOLERANCE * (p.high - p.low))
         for i, p in enumerate(space.parameters)
     ]
-    values = _column([_measured(space, t) for t in trials])
+    columns.append(_column([_measured(space, t) for t in trials]))
+    if space.ask_falls or any(_falls_cell(t) for t in trials):
+        header.append("falls")
+        columns.append([_falls_cell(t) for t in trials])
+    if any(p is not None for p in p_fall):
+        header.append("P(fall)")
+        columns.append(["" if p is None else _p_text(p) for p in p_fall])
+    header.append("status")
     rows = [
-        [str(t.id), t.source] + [col[k] for col in columns] + [values[k], _status_word(space, t)]
+        [str(t.id), t.source] + [col[k] for col in columns] + [_status_word(space, t)]
         for k, t in enumerate(trials)
     ]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
@@ -1381,6 +1601,14 @@ def cmd_status(args: argparse.Namespace) -> int:
                 for i, (c, w) in enumerate(zip(r, widths))
             ).rstrip()
         )
+    if falls["trials"] or space.ask_falls:
+        print(
+            f"falls so far: {falls['trials_with_fall']} of {falls['trials']} trials with a fall "
+            f"(of the finished trials that reported falls), {falls['runs_fell']} of "
+            f"{falls['runs']} runs fell"
+        )
+    if p_next is not None and nxt is not None:
+        print(f"next suggestion (trial {nxt.id}, pending): P(fall) {_p_text(p_next)} per run")
     for line in _rec_lines(run, rec):
         print(line)
     return 0
@@ -1406,8 +1634,54 @@ def _gone_why(t: Trial) -> str:
     return f"the trial was recorded by another command meanwhile ({t.status})"
 
 
-def _session_trial(journal: str, t_id: int, space: Space) -> str:
-    """Run the prompts of one trial; ``"done"`` or ``"elsewhere"``; raises _Quit / EOFError."""
+#: Answers of the fall question of ``gaitbo session``: the robot fell in the run / it walked.
+FELL_WORDS = ("f", "fell")
+WALKED_WORDS = ("", "w", "walked")
+
+
+def _fall_question(journal: str, t_id: int, m: dict[str, Any], runs: int) -> str | None:
+    """Ask whether the robot fell in the recorded run ``m`` of trial ``t_id`` and record the
+    answer (a ``fall`` record); ``"elsewhere"`` if the trial was recorded meanwhile."""
+    k = m["run"]
+    what = _show(m["value"]) if m["value"] is not None else "failed"
+    while True:
+        answer = _ask(f"run {k}/{runs} ({what}) fell? (f = fell, Enter = walked, q = quit): ")
+        word = answer.lower()
+        if word in ("q", "quit", "exit"):
+            raise _Quit
+        if word in FELL_WORDS or word in WALKED_WORDS:
+            break
+        print(
+            f"  {answer!r} does not answer whether the robot fell in run {k}: f = fell, "
+            "Enter = walked, q = quit (the next run's value is asked after this)"
+        )
+    fell = word in FELL_WORDS
+    typed = answer or "(Enter)"
+    with _locked(journal):
+        contents = read_journal(journal)
+        t = next(x for x in contents.trials if x.id == t_id)
+        if t.status != "pending":
+            _not_recorded(typed, t_id, k, _gone_why(t))
+            return "elsewhere"
+        now = next(x for x in t.measurements if x["run"] == k)
+        if now["fell"] is not None:  # answered by another command meanwhile: the first counts
+            _not_recorded(typed, t_id, k, f"run {k} has a fall answer already ({now['fell']})")
+            return None
+        Journal(journal).fall(t_id, k, fell)
+    return None
+
+
+def _run_text(m: dict[str, Any]) -> str:
+    """A recorded run for the session: its value (or failure) and its fall answer."""
+    v = _show(m["value"]) if m["value"] is not None else f"failed ({m['reason']})"
+    if m.get("fell") is not None:
+        v += ", fell" if m["fell"] else ", walked"
+    return v
+
+
+def _session_trial(journal: str, t_id: int, space: Space, ask_falls: bool = False) -> str:
+    """Run the prompts of one trial; ``"done"`` or ``"elsewhere"``; raises _Quit / EOFError.
+    With ``ask_falls``, each recorded run's fall question is answered before the next run."""
     obj = space.objective
     unit = f" [{obj.unit}]" if obj.unit else ""
     while True:
@@ -1419,6 +1693,11 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
             print(f"trial {t_id}: {_gone_why(t)}")
             return "elsewhere"
         ok, bad = _runs_of(t)
+        unanswered = [m for m in t.measurements if m["fell"] is None] if ask_falls else []
+        if unanswered:
+            if _fall_question(journal, t_id, unanswered[0], obj.runs) == "elsewhere":
+                return "elsewhere"
+            continue
         if bad or len(t.measurements) >= obj.runs:
             break  # all runs are in (or one failed): record the trial below
         k = len(t.measurements) + 1
@@ -1436,7 +1715,9 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
                     _not_recorded(answer, t_id, k, _gone_why(t))
                     return "elsewhere"
                 ok, _ = _runs_of(t)
-                _tell(run, t, None, ok, True, "skipped by the operator")
+                fk, fm = _session_falls(t)  # the runs made before the skip and answered
+                falls = (fk, fm) if fm else None
+                _tell(run, t, None, ok, True, "skipped by the operator", falls=falls)
             print(f"trial {t_id}: skipped (recorded as failed)")
             return "done"
         failed = word in FAILED_WORDS
@@ -1462,7 +1743,9 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
                     rest = answer.split(maxsplit=1)[1] if " " in answer else ""
                     # "f cable loose" -> "cable loose"; "fell over" -> "fell over"
                     reason = answer if word == "fell" else (rest or "failed")
-                    Journal(journal).measurement(t_id, run_no, None, "failed", reason)
+                    # "fell" answers the fall question too (when it is asked)
+                    fell = True if ask_falls and word == "fell" else None
+                    Journal(journal).measurement(t_id, run_no, None, "failed", reason, fell)
                 else:
                     Journal(journal).measurement(t_id, run_no, value)
         except (OSError, ValueError) as exc:
@@ -1478,17 +1761,20 @@ def _session_trial(journal: str, t_id: int, space: Space) -> str:
             print(f"trial {t_id}: {_gone_why(t)}; its runs typed here are in the journal")
             return "elsewhere"
         ok, bad = _runs_of(t)
+        k, m = _session_falls(t)
+        falls = (k, m) if m else None
+        tail = f"; {_falls_text(falls)}" if falls is not None else ""
         if bad:
             reason = f"run {bad[0]['run']}: {bad[0]['reason'] or 'failed'}"
-            _tell(run, t, None, ok, True, reason)
-            print(f"trial {t_id}: recorded as failed ({reason})")
+            _tell(run, t, None, ok, True, reason, falls=falls)
+            print(f"trial {t_id}: recorded as failed ({reason}){tail}")
         else:
             mean = float(np.mean(ok))
-            _tell(run, t, mean, ok, False, None)
+            _tell(run, t, mean, ok, False, None, falls=falls)
             runs = ", ".join(_show(v) for v in ok)
             print(
                 f"trial {t_id}: {obj.name} = {_show(mean)}{' ' + obj.unit if obj.unit else ''}"
-                f" (mean of {runs})"
+                f" (mean of {runs}){tail}"
             )
     return "done"
 
@@ -1517,10 +1803,13 @@ def cmd_session(args: argparse.Namespace) -> int:
             allow_changes=args.allow_changes,
         )
     space, obj = run.space, run.space.objective
+    ask_falls = space.ask_falls and not args.no_falls
+    falls = " After each run: did the robot fall (f = fell, Enter = walked)?" if ask_falls else ""
     print(
         f"gaitbo session: journal {args.journal}; {obj.label()}, {obj.direction}, {obj.runs} "
-        f"run{'s' if obj.runs != 1 else ''} per trial. Every answer is saved as you type it; "
-        "close the terminal or press Ctrl-C at any time and run the same command to go on."
+        f"run{'s' if obj.runs != 1 else ''} per trial.{falls} Every answer is saved as you "
+        "type it; close the terminal or press Ctrl-C at any time and run the same command to "
+        "go on."
     )
     done = 0
     status = 0
@@ -1530,16 +1819,18 @@ def cmd_session(args: argparse.Namespace) -> int:
             with _locked(args.journal):
                 run = _open(args.journal)
                 t = _take_trial(run, args.journal, me)
+                p_fall = _p_fall(run.opt, [t.x])[0]
             current = t.id
             print()
             resumed = ", resumed" if t.measurements else ""
             print(f"# trial {t.id} ({t.source}{resumed})")
             for line in _param_lines(space, t.x):
                 print(line)
+            if p_fall is not None:
+                print(f"# P(fall) {_p_text(p_fall)} per run (the fall model's estimate)")
             for m in t.measurements:
-                v = _show(m["value"]) if m["value"] is not None else f"failed ({m['reason']})"
-                print(f"run {m['run']}/{obj.runs}: {v} (recorded earlier)")
-            outcome = _session_trial(args.journal, t.id, space)
+                print(f"run {m['run']}/{obj.runs}: {_run_text(m)} (recorded earlier)")
+            outcome = _session_trial(args.journal, t.id, space, ask_falls)
             current = None
             if outcome == "elsewhere":
                 print(f"moving on from trial {t.id}")
@@ -1676,6 +1967,12 @@ def add_parsers(subparsers: Any) -> None:
         p.add_argument("--failed", action="store_true", help="the trial failed (no value)")
         p.add_argument("--reason", help="why it failed (with --failed), e.g. 'fell'")
         p.add_argument(
+            "--falls",
+            metavar="K/M",
+            help="K of the M runs fell, e.g. 1/3 (M = the number of --runs given; "
+            "for the fall model)",
+        )
+        p.add_argument(
             "--info",
             nargs="+",
             metavar="KEY=VALUE",
@@ -1705,6 +2002,12 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--journal", required=True, help=jhelp)
     p.add_argument(
         "--trials", type=_integer_arg, metavar="N", help="stop after N trials (default: ask)"
+    )
+    p.add_argument(
+        "--no-falls",
+        action="store_true",
+        help="do not ask after each run whether the robot fell (asked when the space file's "
+        "[falls] has ask = true)",
     )
     p.add_argument(
         "--prior",
