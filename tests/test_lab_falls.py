@@ -1,6 +1,7 @@
-"""Falls in the lab commands: ``observe``/``amend --falls K/M``, the session's fall question
-after each run, what ``status`` shows of the falls and the fall model, and the known safe
-gaits of a space file (``[[falls.safe]]``), as docs/robot.md describes them.
+"""Falls in the lab commands: ``observe``/``amend --falls K/M``, the fall question
+``gaitbo session`` asks after each run, what ``status`` shows of the falls and the fall
+model, and the known safe gaits of a space file (``[[falls.safe]]``), as docs/robot.md
+describes them.
 
 Every fall answer typed at a session must end up in the journal once, on the trial and run
 it was typed for; a session stopped mid-trial records no fall count as a finished trial.
@@ -416,7 +417,8 @@ def test_a_fall_answer_for_a_trial_recorded_meanwhile_is_not_recorded(tmp_path, 
     s.expect(VALUE_PROMPT)  # the session moved on to another trial
     s.send("q")
     assert s.stop() == EXIT_OK
-    # observe merged the session's run (no answer yet) with its own: 0 of the 2 runs fell.
+    # observe merged the run gaitbo session recorded (no answer yet) with its own two runs:
+    # 0 of those 2 fell.
     assert tells(j)[0]["falls"] == [0, 2] and tells(j)[0]["info"]["runs"] == [0.2, 0.4, 0.5]
     assert not [rec for rec in records(j) if rec["type"] == "fall"]
 
