@@ -201,8 +201,11 @@ def _runs(trial: Trial) -> int | None:
 
 
 def _falls(trial: Trial) -> int | None:
-    """Falls of a trial: ``info.falls`` (Fox) or the failed runs of a lab trial measured run by
-    run (an operator records a fall as a failed run); ``None`` when unknown."""
+    """Falls of a trial: the ``k`` of its reported ``falls=(k, m)``, else ``info.falls`` (Fox)
+    or the failed runs of a lab trial measured run by run (an operator records a fall as a
+    failed run); ``None`` when unknown."""
+    if trial.falls is not None:
+        return int(trial.falls[0])
     f = (trial.info or {}).get("falls")
     if isinstance(f, (int, float)) and not isinstance(f, bool):
         return int(f)
@@ -365,6 +368,7 @@ def _snapshot(
             "value": v,
             "runs": _runs(t),
             "falls": _falls(t),
+            "falls_reported": None if t.falls is None else [int(t.falls[0]), int(t.falls[1])],
             "duration": _finite(t.duration),
             "asked": t.asked,
             "told": t.told,
@@ -418,6 +422,7 @@ def _snapshot(
         "recommendation": None,
         "pending": [],
         "slices": [],
+        "fall_model": None,
         "model": None,
         "warnings": warn,
     }
@@ -433,6 +438,10 @@ def _snapshot(
     m, lo, hi = _interval(float(p_rec["mean"][0]), float(p_rec["std"][0]), sign)
     _, plo, phi = _interval(float(p_rec["mean"][0]), float(p_rec["std_meas"][0]), sign)
     rec_id = _trial_at(finished, x_rec, contents)
+    fall_model = _fall_model(contents, opt)
+    p_fall_rec = None
+    if fall_model is not None:
+        p_fall_rec = _finite(opt.fall_probability(np.asarray([x_rec], dtype=float))[0])
     snap["recommendation"] = {
         "trial": rec_id,
         "x": [float(a) for a in x_rec],
@@ -442,6 +451,7 @@ def _snapshot(
         "hi": hi,
         "lo_measurement": plo,
         "hi_measurement": phi,
+        "p_fall": p_fall_rec,
     }
     pend = contents.pending
     if pend:
@@ -458,7 +468,11 @@ def _snapshot(
                 "prediction": {"mean": pm, "lo": plo, "hi": phi},
             }
         )
-    snap["slices"] = _slices(opt, gp, x_rec, setup["parameters"], contents, sign)
+    snap["slices"] = _slices(
+        opt, gp, x_rec, setup["parameters"], contents, sign, fall_model is not None
+    )
+    if fall_model is not None and any(s["p_fall"] is not None for s in snap["slices"]):
+        snap["fall_model"] = fall_model
     hyp = gp.hyperparameters
     width = np.asarray(gp.input_width_, dtype=float)
     noise_std = math.sqrt(max(float(p_rec["std_meas"][0]) ** 2 - float(p_rec["std"][0]) ** 2, 0.0))
@@ -487,6 +501,29 @@ def _trial_at(trials: Sequence[Trial], x: np.ndarray, contents: Contents) -> int
     return trials[i].id if dist[i] <= 1e-9 else None
 
 
+def _fall_model(contents: Contents, opt: Any) -> dict[str, Any] | None:
+    """What the page says about the run's fall model, or ``None`` when it has nothing to show:
+    no finished trial reported ``falls=(k, m)``, or the run's ``fall_model`` is ``"none"``.
+
+    ``kind``: the ``fall_model`` setting; ``trials``/``runs``/``falls``: how many finished
+    trials reported falls, over how many runs, with how many falls (what it was fitted on);
+    ``recommend_fall_risk``: the P(fall) per run the recommendation must not exceed when an
+    evaluated gait meets it."""
+    reported = [t.falls for t in contents.finished if t.falls is not None]
+    config = getattr(contents, "config", None) or contents.header.get("config") or {}
+    kind = config.get("fall_model", "gp-logit")
+    if not reported or kind in (None, "none"):
+        return None
+    limit = _finite(getattr(opt, "recommend_fall_risk", config.get("recommend_fall_risk")))
+    return {
+        "kind": str(kind),
+        "trials": len(reported),
+        "runs": int(sum(m for _, m in reported)),
+        "falls": int(sum(k for k, _ in reported)),
+        "recommend_fall_risk": limit,
+    }
+
+
 def _slices(
     opt: Any,
     gp: Any,
@@ -494,10 +531,15 @@ def _slices(
     params: Sequence[dict[str, Any]],
     contents: Contents,
     sign: float,
+    with_falls: bool = False,
 ) -> list[dict[str, Any]]:
     """One-dimensional posterior slices through the recommendation, one per parameter: the
     model's mean, its 95% band of the mean value and the 95% predictive interval of a
-    measurement along that parameter with the others held at the recommendation."""
+    measurement along that parameter with the others held at the recommendation.
+
+    ``with_falls``: also the fall model's P(fall) per run on the same grid (``p_fall``, a list
+    with ``None`` where the model gives no number); ``p_fall`` is ``None`` otherwise, or when
+    the fall model gives no number anywhere (not fitted yet)."""
     d = len(x_rec)
     grids = []
     for i, p in enumerate(params[:d]):
@@ -510,6 +552,11 @@ def _slices(
         X[row : row + len(g), i] = g
         row += len(g)
     p = _predict(opt, gp, X)
+    pf = None
+    if with_falls:
+        pf = np.asarray(opt.fall_probability(X), dtype=float)
+        if not np.isfinite(pf).any():
+            pf = None
     out = []
     row = 0
     xs = np.asarray([t.x for t in contents.finished], dtype=float).reshape(-1, d)
@@ -531,6 +578,7 @@ def _slices(
                 "hi_measurement": [float(v) for v in np.maximum(c, e)],
                 "at": float(x_rec[i]),
                 "evaluated": [float(v) for v in xs[:, i]],
+                "p_fall": None if pf is None else [_finite(v) for v in pf[sl]],
             }
         )
     return out

@@ -95,11 +95,14 @@
 
   // ------------------------------------------------------------------ charts
   // spec: {width, height, xdomain, ydomain, xlabel, ylabel, layers: [...], integerX}
-  // layer kinds: band (x, lo, hi), line (x, y, step), points (x, y, shape, titles),
-  // bars (x, lo, hi), vline (x), rug (x). Each has a css class `cls`.
+  // layer kinds: band (x, lo, hi), line (x, y, step, data), points (x, y, shape, titles),
+  // bars (x, lo, hi), vline (x), hline (y), rug (x). Each has a css class `cls`. A line with
+  // `data: true` carries the values it draws as data-x/data-y attributes (for scripts, tests).
+  // spec.margin overrides parts of the margins, spec.yticks the number of y ticks.
   function chart(spec) {
     var W = spec.width || 720, H = spec.height || 300;
     var m = { l: 64, r: 14, t: 12, b: 44 };
+    Object.keys(spec.margin || {}).forEach(function (k) { m[k] = spec.margin[k]; });
     var x0 = spec.xdomain[0], x1 = spec.xdomain[1], y0 = spec.ydomain[0], y1 = spec.ydomain[1];
     function X(v) { return m.l + (v - x0) / (x1 - x0 || 1) * (W - m.l - m.r); }
     function Y(v) { return H - m.b - (v - y0) / (y1 - y0 || 1) * (H - m.t - m.b); }
@@ -114,7 +117,7 @@
     var xt = niceTicks(x0, x1, spec.xticks || 8).filter(function (t) {
       return !spec.integerX || Math.abs(t - Math.round(t)) < 1e-9;
     });
-    var yt = niceTicks(y0, y1, 5);
+    var yt = niceTicks(y0, y1, spec.yticks || 5);
     xt.forEach(function (t) {
       if (t < x0 || t > x1) return;
       sv("line", { x1: X(t), x2: X(t), y1: m.t, y2: H - m.b }, grid);
@@ -158,7 +161,13 @@
           if (L.step) d += "H" + X(L.x[i]);
           d += "L" + X(L.x[i]) + "," + Y(L.y[i]);
         }
-        if (d) sv("path", { class: L.cls, d: d }, plot);
+        if (d) {
+          var path = sv("path", { class: L.cls, d: d }, plot);
+          if (L.data) {
+            path.setAttribute("data-x", L.x.join(" "));
+            path.setAttribute("data-y", L.y.map(function (v) { return finite(v) ? v : "null"; }).join(" "));
+          }
+        }
       } else if (L.kind === "bars") {
         for (i = 0; i < L.x.length; i++) {
           if (!finite(L.lo[i]) || !finite(L.hi[i])) continue;
@@ -181,6 +190,8 @@
             sv("circle", { class: L.cls, cx: px, cy: py, r: L.r || 3.6 }, g);
           }
         }
+      } else if (L.kind === "hline") {
+        if (finite(L.y)) sv("line", { class: L.cls, x1: m.l, x2: W - m.r, y1: Y(L.y), y2: Y(L.y) }, plot);
       } else if (L.kind === "vline") {
         if (finite(L.x)) sv("line", { class: L.cls, x1: X(L.x), x2: X(L.x), y1: m.t, y2: H - m.b }, plot);
       } else if (L.kind === "rug") {
@@ -286,6 +297,7 @@
   }
 
   function renderSlices(s, box) {
+    var fm = s.fall_model;
     var all = [], vals = [];
     s.slices.forEach(function (sl) { all = all.concat(sl.lo, sl.hi); vals = vals.concat(sl.mean); });
     var ydom = valueDomain(vals.concat(all), []);
@@ -306,19 +318,54 @@
           { kind: "rug", cls: "s-rug", x: sl.evaluated },
         ],
       }));
+      if (fm && sl.p_fall) cell.appendChild(fallChart(s, sl));
       grid.appendChild(cell);
     });
     box.appendChild(grid);
-    box.appendChild(legend([
+    var items = [
       { kind: "line", cls: "s-mean", label: "model's mean value" },
       { kind: "band", cls: "s-band", label: "model's 95% band of the mean value (no measurement noise)" },
       { kind: "line", cls: "s-predline", label: "95% predictive interval of a measurement (noise included)" },
       { kind: "line", cls: "s-rec", label: "recommendation" },
       { kind: "bar", cls: "s-rug", label: "values evaluated (at other settings of the other parameters)" },
-    ]));
+    ];
+    if (fm) {
+      items.push({ kind: "line", cls: "s-pfall", label: "P(fall) per run, the fall model's estimate" });
+      items.push({ kind: "point", cls: "s-pfall-rec", label: "P(fall) per run of the recommendation" });
+      if (finite(fm.recommend_fall_risk)) {
+        items.push({ kind: "line", cls: "s-risk", label: "risk limit of the recommendation (" + fmt(fm.recommend_fall_risk) + ")" });
+      }
+    }
+    box.appendChild(legend(items));
     box.appendChild(el("p", { class: "note", text:
       "Each panel varies one parameter and holds the others at the recommended gait (the evaluated " +
-      "point of lowest posterior mean); the ticks at the bottom show where that parameter was evaluated." }));
+      "point of lowest posterior mean); the ticks at the bottom show where that parameter was evaluated." +
+      (fm ? " Under each, the fall model's probability that one run of that gait falls (" + fm.kind +
+        ", fitted on the falls of " + fm.trials + " trials: " + fm.falls + " of " + fm.runs + " runs fell)." : "") }));
+  }
+
+  // P(fall) per run along one slice: its own 0..1 axis under the slice's objective chart.
+  function fallChart(s, sl) {
+    var fm = s.fall_model, r = s.recommendation;
+    var pr = r && finite(r.p_fall) ? r.p_fall : null;
+    var svg = chart({
+      width: 360, height: 150, xdomain: [sl.x[0], sl.x[sl.x.length - 1]], ydomain: [0, 1],
+      xticks: 5, yticks: 2, xlabel: sl.name + (sl.unit ? " [" + sl.unit + "]" : ""), ylabel: "P(fall) per run",
+      title: "fall model's P(fall) per run along " + sl.name + ", the other parameters at the recommendation",
+      layers: [
+        { kind: "hline", cls: "s-risk", y: fm.recommend_fall_risk },
+        { kind: "vline", cls: "s-rec", x: sl.at },
+        { kind: "line", cls: "s-pfall", x: sl.x, y: sl.p_fall, data: true },
+        { kind: "rug", cls: "s-rug", x: sl.evaluated },
+        { kind: "points", cls: "s-pfall-rec", r: 4.5, x: pr === null ? [] : [sl.at], y: pr === null ? [] : [pr],
+          titles: ["P(fall) per run at the recommendation: " + fmt(pr, 3)] },
+      ],
+    });
+    svg.setAttribute("class", "chart p-fall");
+    svg.setAttribute("data-parameter", sl.name);
+    svg.setAttribute("data-at", String(sl.at));
+    if (pr !== null) svg.setAttribute("data-p-fall-at", String(pr));
+    return svg;
   }
 
   var animTimer = null;
@@ -384,6 +431,14 @@
       rec.appendChild(el("div", { class: "sub", text:
         "model's mean value; 95% band " + fmt(r.lo) + " to " + fmt(r.hi) + u +
         "; one measurement there: " + fmt(r.lo_measurement) + " to " + fmt(r.hi_measurement) + u }));
+      if (s.fall_model && finite(r.p_fall)) {
+        rec.appendChild(el("div", { class: "sub" }, [
+          "P(fall) per run: ",
+          el("span", { id: "rec-p-fall", "data-value": String(r.p_fall), text: fmt(r.p_fall, 3) }),
+          " (the fall model's estimate" + (finite(s.fall_model.recommend_fall_risk) && r.p_fall > s.fall_model.recommend_fall_risk
+            ? "; above the risk limit " + fmt(s.fall_model.recommend_fall_risk) + ": no evaluated gait meets it yet)" : ")"),
+        ]));
+      }
       rec.appendChild(el("div", { class: "sub", text: r.trial !== null ?
         "trial " + r.trial + ": the evaluated point with the best posterior mean" : "a prior-data point" }));
       rec.appendChild(paramTable(s.parameters, r.x));
@@ -409,6 +464,13 @@
     }
   }
 
+  // Falls of a trial as "k/m" (k of m runs fell) when the count of runs is known.
+  function fallsText(t) {
+    if (t.falls_reported) return t.falls_reported[0] + "/" + t.falls_reported[1];
+    if (t.falls === null || t.falls === undefined) return "\u2013";
+    return t.runs !== null && t.runs !== undefined ? t.falls + "/" + t.runs : String(t.falls);
+  }
+
   function renderTable(s) {
     var table = document.getElementById("trials");
     var u = s.objective.unit;
@@ -431,7 +493,7 @@
         el("td", { class: "value" + (t.inside === false ? " outside" : ""), "data-value": t.value === null ? "" : String(t.value), text: fmt(t.value) }),
         el("td", { text: p ? fmt(p.lo) + " to " + fmt(p.hi) : "\u2013" }),
         el("td", { text: t.runs === null ? "\u2013" : String(t.runs) }),
-        el("td", { text: t.falls === null ? "\u2013" : String(t.falls) }),
+        el("td", { class: "falls", text: fallsText(t) }),
         el("td", { text: fmt(t.duration, 3) }),
         el("td", { class: "l", text: timeText(t.told) }),
       ];
