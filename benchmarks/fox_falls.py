@@ -26,7 +26,9 @@ Methods (``METHODS``):
   ``random``, ``gaitbo`` (``BayesOpt`` defaults), ``optuna-tpe``, ``optuna-gp``, ``ax``, and
   with the suffix ``-falls`` the same library told every trial's falls: as an infeasible trial
   (Optuna's ``constraints_func``, Ax's outcome constraint; random search then recommends its
-  best gait without a fall), or for gaitbo as ``BayesOpt.tell(..., falls=(k, 3))``.
+  best gait without a fall), or for gaitbo as ``BayesOpt.tell(..., falls=(k, 3))``; with the
+  further suffix ``-ht`` the safe start's protocol: the first trial is ``HAND_TUNED`` and there
+  are no random gaits (as ``fox-safe``).
 
 Results are appended, one JSON line per (method, seed), to ``<out>/<method>.jsonl``; a
 (method, seed) already in the file (same protocol) is skipped, so an interrupted campaign
@@ -90,6 +92,8 @@ def walks_check(speeds: list[float], falls: int) -> bool:
 def _check_method(method: str) -> None:
     if method in METHODS or (method.startswith("fox-") and len(method) > 4):
         return
+    if method.endswith("-ht") and method.removesuffix("-ht") in METHODS:
+        return
     raise ValueError(f"method: unknown {method!r}; expected one of {METHODS} or fox-<strategy>")
 
 
@@ -124,9 +128,14 @@ def _run_peer(method: str, seed: int, evals: int, n_init: int) -> tuple[np.ndarr
     from gaitbo import fox
     from gaitbo.experiments import fox as fe
 
+    hand = method.endswith("-ht")
+    method = method.removesuffix("-ht")
     constrained = method.endswith("-falls")
     lib = method.removesuffix("-falls")
-    ad = peer_libs.make(lib, fox.BOUNDS, seed, n_init, constraints=constrained)
+    ad = peer_libs.make(lib, fox.BOUNDS, seed, 1 if hand else n_init, constraints=constrained)
+    if hand:
+        # The safe start's protocol: the hand-tuned gait first, no random gaits.
+        ad._init = [np.array(fox.HAND_TUNED, dtype=float)]
     trials = []
     for k in range(evals):
         x = ad.ask()
@@ -148,7 +157,7 @@ def _run_peer(method: str, seed: int, evals: int, n_init: int) -> tuple[np.ndarr
 
 def _versions(method: str) -> dict[str, str]:
     out = {"gaitbo": peer_libs.version("gaitbo")}
-    lib = method.removesuffix("-falls")
+    lib = method.removesuffix("-ht").removesuffix("-falls")
     if lib in peer_libs.PACKAGES and lib not in ("gaitbo", "random"):
         out[lib] = peer_libs.version(lib)
     return out

@@ -49,14 +49,14 @@ def test_the_fall_model_learns_where_the_robot_falls():
 
 
 def test_a_risk_bound_keeps_the_search_out_of_the_falling_region():
-    # Unbounded, the search goes where the value is best, which falls; bounded at 5 % per run
-    # it stays out once the model has seen both regions.
+    # Unbounded, the search goes where the value is best, which falls; bounded at 15 % per run
+    # (met by the model at the gaits that walked) it stays out once it has seen both regions.
     runs = {}
-    for bound in (None, 0.05):
+    for bound in (None, 0.15):
         opt = BayesOpt(BOUNDS, seed=2, n_init=6, init="sobol", max_fall_risk=bound)
         runs[bound] = _run(opt, 30)[10:]
     fell = {b: sum(f[0] > 0 for _, f in r) for b, r in runs.items()}
-    assert fell[0.05] <= 3 < fell[None], fell
+    assert fell[0.15] <= 3 < fell[None], fell
 
 
 def test_the_recommendation_is_a_gait_the_model_believes_safe():

@@ -912,21 +912,21 @@ impl Optimizer {
             .deterministic()
             .then(|| Rng::from_stream(self.cfg.seed, STREAM_DUPLICATE + t as u64));
         let shaping = clf.filter(|_| self.cfg.fall.shapes_search());
-        // Without safe points, the bound never excludes the safest evaluated point: it is
-        // max(max_fall_risk, the lowest P(fall) of an evaluated point). Before any gait walked,
-        // every gait is believed risky, and a strict bound would only steer the search to the
-        // least risky corner, away from what the objective has learned. Safe points are
-        // known to walk: there the bound holds from the first trial.
+        // Without safe points, the bound applies once some evaluated point meets it: before,
+        // every gait is believed risky, and the bound would only steer the search to the least
+        // risky corner, away from what the objective has learned (measured on Fox: a bound
+        // relaxed to the safest evaluated point confined the search to gaits that stand still,
+        // docs/fox.md "Falls"). Safe points are known to walk: there the bound holds from the
+        // first trial.
         let fall_cfg = match (shaping, self.cfg.fall.max_risk) {
             (Some(c), Some(r)) if self.cfg.safe_points.is_empty() => {
                 let mut ws = c.workspace();
-                let safest = self
+                let met = self
                     .fall_xu
                     .chunks_exact(self.d)
-                    .map(|u| c.prob(u, &mut ws))
-                    .fold(f64::INFINITY, f64::min);
+                    .any(|u| c.prob(u, &mut ws) <= r);
                 FallConfig {
-                    max_risk: Some(r.max(safest)),
+                    max_risk: met.then_some(r),
                     ..self.cfg.fall.clone()
                 }
             }

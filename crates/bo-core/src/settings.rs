@@ -160,9 +160,10 @@ settings! {
     fall_weight: Option<bool> = None, accepts "None, true or false";
     /// Propose only points with `P(fall | x) <= max_fall_risk`, `P(fall | x)` the probability
     /// that one run at `x` falls (a trial of `m` runs falls in one of them with about `1 - (1
-    /// - p)^m`). Without `safe_points` the bound is never stricter than the `P(fall)` of the
-    /// safest evaluated point (before any gait walked, all are believed risky); with them it
-    /// holds from the first trial. Where the search
+    /// - p)^m`). Without `safe_points` the bound applies once the model believes some
+    /// evaluated point meets it (before, all gaits are believed risky; a bound far below what
+    /// a few runs can show, e.g. 0.01 after ten trials, may stay inactive); with them it holds
+    /// from the first trial. Where the search
     /// finds no point that does, it proposes the least risky one it found. `None`: no bound.
     /// (default: `None`)
     max_fall_risk: Option<f64> = None, accepts "None or a probability with 0 < p < 1";

@@ -454,7 +454,8 @@ impl Study {
     }
 
     /// Replace the result of the finished (or retracted) trial `id` by `outcome`; it keeps
-    /// its place in the order of results.
+    /// its place in the order of results. An outcome without fall counts keeps the recorded
+    /// ones.
     pub fn amend(&mut self, id: u64, outcome: Outcome) -> Result<()> {
         let t = self.ledger.get_mut(id)?;
         if !matches!(
@@ -474,6 +475,11 @@ impl Study {
         } else {
             TrialState::Failed
         };
+        let mut outcome = outcome;
+        if outcome.falls.is_none() {
+            // A correction of the value alone keeps the fall count (as a journal replays it).
+            outcome.falls = t.outcome.as_ref().and_then(|o| o.falls);
+        }
         t.outcome = Some(outcome);
         self.rebuild_model()
     }

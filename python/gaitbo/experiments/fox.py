@@ -221,9 +221,8 @@ settings over Fox's shipped ones (:data:`STRATEGY_SETTINGS`):
 * ``"paper"``: GP-UCB on eq. 13 with Fox's shipped settings, the paper's experiment 3; the
   optimizer is not told the falls (they are recorded in each trial's details).
 * ``"fall-aware"``: the engine's default model and GP-UCB schedule on eq. 13, each trial's
-  falls told to the fall model (``falls=(k, 3)``), and a risk bound: only gaits believed to
-  fall in at most :data:`FALL_RISK` of their runs are proposed, or, while no evaluated gait is
-  believed that safe, at most as often as the safest evaluated one.
+  falls told to the fall model (``falls=(k, 3)``), and a risk bound: once some evaluated gait
+  is believed to fall in at most :data:`FALL_RISK` of its runs, only such gaits are proposed.
   The recommendation is the gait of best posterior mean among those with ``P(fall) <= 0.1``.
 * ``"safe"``: as ``"fall-aware"``, but the search starts from :data:`gaitbo.fox.HAND_TUNED`
   instead of random gaits and the fall model presumes a fall likely (0.9 per run) far from the
