@@ -35,13 +35,26 @@ def test_quick_run_writes_every_file(quick_run):
     assert (quick_run / "fig8_speed.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_paper_strategy_starts_from_random_gaits_and_hides_the_falls(tmp_path):
+    out = tmp_path / "paper"
+    assert exp.main(["--quick", "--strategy", "paper", "--evals", "4", "--out", str(out)]) == 0
+    trials = read_journal(out / "journal.jsonl").in_tell_order
+    assert [t.source for t in trials] == ["init"] * 3 + ["bo"]
+    assert all(t.falls is None for t in trials)  # the paper's optimizer sees eq. 13 alone
+    assert json.loads((out / "summary.json").read_text())["settings"]["strategy"] == "paper"
+
+
 def test_quick_summary_matches_the_simulator(quick_run):
     s = json.loads((quick_run / "summary.json").read_text())
     assert s["evaluations"] == 8 and len(s["speeds"]) == 8
     contents = read_journal(quick_run / "journal.jsonl")
     trials = contents.in_tell_order
     assert len(trials) == 8
-    assert [t.source for t in trials[:3]] == ["init"] * 3
+    # The default strategy, the safe start: the hand-tuned gait first, then the search.
+    assert s["settings"]["strategy"] == exp.DEFAULT_STRATEGY == "safe"
+    assert [t.source for t in trials[:2]] == ["init", "bo"]
+    assert np.array_equal(trials[0].x, fox.HAND_TUNED)
+    assert all(t.falls == (r, 3) for t, r in zip(trials, s["falls"]))
     # Each journaled speed is eq. 13 recomputed independently through gaitbo.fox.
     for k in (0, 7):
         t = trials[k]

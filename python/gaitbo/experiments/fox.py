@@ -229,7 +229,7 @@ settings over Fox's shipped ones (:data:`STRATEGY_SETTINGS`):
   gaits that walked, so the allowed region grows outward from the known walking gait.
 """
 
-DEFAULT_STRATEGY = "paper"
+DEFAULT_STRATEGY = "safe"
 """The strategy of ``gaitbo fox`` without ``--strategy``."""
 
 FALL_RISK = 0.1
