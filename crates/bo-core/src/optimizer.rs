@@ -900,7 +900,23 @@ impl Optimizer {
         };
         let t = self.n_obs() + pending.len() / self.d;
         let (ib, best) = self.best_posterior_mean(gp);
-        let ctx = AcqContext::new(t.max(1), self.d, best)?;
+        // Constrained improvement is improvement over the best point believed feasible
+        // (Gardner et al. 2014): a low value where the robot falls is no incumbent.
+        let incumbent = match clf {
+            Some(c) if self.cfg.fall.weight => {
+                let mut ws = gp.workspace();
+                let mut cws = c.workspace();
+                let feasible = self
+                    .xu
+                    .chunks_exact(self.d)
+                    .filter(|u| c.prob(u, &mut cws) <= 0.5)
+                    .map(|u| gp.predict_mean(u, &mut ws))
+                    .fold(f64::INFINITY, f64::min);
+                if feasible.is_finite() { feasible } else { best }
+            }
+            _ => best,
+        };
+        let ctx = AcqContext::new(t.max(1), self.d, incumbent)?;
         let best_obs = best
             .is_finite()
             .then(|| &self.xu[ib * self.d..(ib + 1) * self.d]);
@@ -1018,9 +1034,29 @@ impl Optimizer {
     /// a fall model, only points with `P(fall) <= FallConfig::recommend_risk` compete; if
     /// there is none, the point of lowest `P(fall)`.
     pub fn recommend(&mut self) -> Result<Recommendation> {
+        self.recommend_among(None)
+    }
+
+    /// [`Optimizer::recommend`] among the observations `i` with `allowed[i]` (length
+    /// [`Optimizer::n_obs`]; e.g. the trials that succeeded); all of them when none is allowed
+    /// or `allowed` is `None`.
+    pub fn recommend_among(&mut self, allowed: Option<&[bool]>) -> Result<Recommendation> {
         if self.n_obs() == 0 {
             return Err(Error::invalid("recommend", "no observations yet"));
         }
+        if let Some(a) = allowed
+            && a.len() != self.n_obs()
+        {
+            return Err(Error::invalid(
+                "allowed",
+                format!(
+                    "need {} flags (one per observation), got {}",
+                    self.n_obs(),
+                    a.len()
+                ),
+            ));
+        }
+        let usable = |i: usize| allowed.is_none_or(|a| a[i] || !a.contains(&true));
         self.update_model()?;
         self.fall_model()?;
         let gp = self.gp.as_ref().expect("model updated");
@@ -1035,11 +1071,14 @@ impl Optimizer {
             }
             None => vec![f64::NAN; self.y.len()],
         };
+        let pool: Vec<usize> = (0..self.y.len()).filter(|&i| usable(i)).collect();
         let allowed: Vec<usize> = if self.classifier.is_some() {
             let r = self.cfg.fall.recommend_risk;
-            let ok: Vec<usize> = (0..self.y.len()).filter(|&i| p_fall[i] <= r).collect();
+            let ok: Vec<usize> = pool.iter().copied().filter(|&i| p_fall[i] <= r).collect();
             if ok.is_empty() {
-                let safest = (0..self.y.len())
+                let safest = pool
+                    .iter()
+                    .copied()
                     .min_by(|&a, &b| p_fall[a].total_cmp(&p_fall[b]))
                     .expect("at least one observation");
                 vec![safest]
@@ -1047,7 +1086,7 @@ impl Optimizer {
                 ok
             }
         } else {
-            (0..self.y.len()).collect()
+            pool
         };
         let mut ws = gp.workspace();
         let i = if self.deterministic() {

@@ -541,7 +541,14 @@ impl Study {
             ));
         }
         self.sync_falls()?;
-        self.opt.recommend()
+        // Only trials that succeeded (and prior data) compete: a failed trial's penalized
+        // value may still have a low posterior mean among good neighbours.
+        let mut ok = vec![true; self.prior.len()];
+        for (id, _) in &self.model_values {
+            ok.push(self.ledger.get(*id)?.state == TrialState::Ok);
+        }
+        let aligned = ok.len() == self.opt.n_obs();
+        self.opt.recommend_among(aligned.then_some(ok.as_slice()))
     }
 
     /// Hand the fall data of the ledger to the optimizer's fall model.
