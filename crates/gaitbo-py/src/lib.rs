@@ -14,7 +14,6 @@ mod lbfgs;
 mod lqr;
 mod optimizer;
 mod rmp;
-mod signals;
 
 /// The compiled core of gaitbo. Import `gaitbo`, not this module.
 #[pymodule]
