@@ -153,7 +153,12 @@ def test_fig8_draws_the_predictive_interval_of_each_measurement(fox_quick, tmp_p
         f"outside its interval: {len(bo) - inside} of {len(bo)} ({inside} inside, "
         f"{100.0 * inside / len(bo):.0f}%)"
     ]
-    assert any(t.startswith("initial random gaits (3)") for t in texts)
+    n_init = len(trials) - len(bo)
+    assert any(t.startswith(f"initial gaits ({n_init})") for t in texts), texts
+    # The trials that fell are marked, and the legend counts them.
+    fell = sum(t.falls is not None and t.falls[0] > 0 for t in trials)
+    if fell:
+        assert any(t.startswith(f"a run fell ({fell} of {len(trials)} trials)") for t in texts)
 
 
 def test_best_gait_run_labels_its_thresholds_and_keeps_legends_off_the_traces(tmp_path, saved):

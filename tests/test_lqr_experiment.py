@@ -99,11 +99,13 @@ def test_add_parser_registers_the_subcommand():
         parser.parse_args(["lqr", "--runs", "0"])
 
 
-def test_bad_settings_raise_value_error(tmp_path):
-    with pytest.raises(ValueError, match="n-init"):
-        lqr.main(["--runs", "1", "--evals", "10", "--n-init", "11", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="output_transform"):
-        lqr.main(["--quick", "--output-transform", "nope", "--out", str(tmp_path)])
+def test_bad_settings_exit_2_with_one_line_naming_them(tmp_path, capsys):
+    argv = ["--runs", "1", "--evals", "10", "--n-init", "11", "--out", str(tmp_path)]
+    assert lqr.main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--n-init" in err and len(err.strip().splitlines()) == 1, err
+    assert lqr.main(["--quick", "--output-transform", "nope", "--out", str(tmp_path)]) == 2
+    assert "output_transform" in capsys.readouterr().err
 
 
 def test_lengthscale_prior_flag(capsys):
