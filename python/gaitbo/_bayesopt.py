@@ -22,7 +22,6 @@ import numpy as np
 
 from gaitbo import _core
 from gaitbo._core import Config
-from gaitbo._interrupt import call_interruptibly
 from gaitbo.journal import Journal, JournalInUseError, read_journal
 
 try:  # POSIX advisory locks; absent on Windows, where a single writer is assumed.
@@ -438,13 +437,11 @@ class BayesOpt:
             raise RuntimeError(f"{what}: this BayesOpt is read-only (opened with read_only=True)")
 
     def _call(self, name: str, *args: Any) -> Any:
-        """A study method that may run long (a refit, an acquisition search), interruptible
-        by Ctrl-C: it runs on a copy, which replaces the study only when it returns, so an
-        interrupted call leaves the run exactly as it was."""
-        copy = self._study.copy()
-        result = call_interruptibly(getattr(copy, name), *args)
-        self._study = copy
-        return result
+        """A study method that may run long (a refit, an acquisition search). Ctrl-C stops it
+        in Rust at the next DIRECT or L-BFGS-B iteration with ``KeyboardInterrupt`` and leaves
+        the run exactly as it was (nothing handed out; the next call returns what an
+        uninterrupted one would have)."""
+        return getattr(self._study, name)(*args)
 
     # ------------------------------------------------------------------ ask / tell
     def ask(self, n: int | None = None) -> Trial | TrialBatch:

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 
 from gaitbo import _core
-from gaitbo._interrupt import call_interruptibly
 
 __all__ = ["GaussianProcess", "default_bounds", "default_prior", "kernel_names"]
 
@@ -257,10 +256,9 @@ class GaussianProcess:
             sw2 = float(np.clip(sw2, *bounds[2]))
         model = _core.GpModel(X, y, self.kernel, ls, sf2, sw2, mean_kind, mean_value)
         if self.optimize:
-            # Ctrl-C stops a long fit at once; this GP then keeps its previous model.
-            self.fit_report_ = call_interruptibly(
-                model.optimize, prior, bounds, int(self.restarts), int(self.seed)
-            )
+            # Ctrl-C stops a long fit within one L-BFGS-B iteration (KeyboardInterrupt); this
+            # GP then keeps its previous model.
+            self.fit_report_ = model.optimize(prior, bounds, int(self.restarts), int(self.seed))
         else:
             model.set_prior(prior)
             self.fit_report_ = None

@@ -3,14 +3,18 @@
 //!
 //! Where it is checked: before every DIRECT iteration ([`crate::direct`]), before every
 //! L-BFGS-B iteration ([`crate::lbfgs`]), before every start of the MAP hyperparameter fit
-//! ([`crate::gp::GaussianProcess::optimize_hyperparameters_with_interrupt`]) and so, through
-//! these, in the refits and the acquisition search of
-//! [`crate::optimizer::Optimizer::ask_with_interrupt`]. One step (one DIRECT iteration, one
-//! L-BFGS-B iteration with its line search) is the longest the work runs on after the
-//! interrupt fires. The entry points without `_with_interrupt` use [`Never`].
+//! and every evaluation of its log posterior
+//! ([`crate::gp::GaussianProcess::optimize_hyperparameters_with_interrupt`]), before and
+//! after a fit of the fall model, and so, through these, in the refits and the acquisition
+//! search of [`crate::optimizer::Optimizer::ask_with_interrupt`] and of the calls of
+//! [`crate::study::Study`] that fit a model. One step (one DIRECT iteration, one L-BFGS-B
+//! iteration of the acquisition search, one log-posterior evaluation of the MAP fit) is the
+//! longest the work runs on after the interrupt fires. The entry points without
+//! `_with_interrupt` use [`Never`].
 //!
 //! An interrupted call leaves its object usable: an interrupted `ask` keeps the data, and the
-//! next `ask` returns what an uninterrupted one would have.
+//! next `ask` returns what an uninterrupted one would have; an interrupted
+//! [`crate::study::Study::ask_with_interrupt`] also withdraws its whole batch from the ledger.
 //!
 //! ```
 //! use bo_core::cancel::Interrupt;

@@ -187,6 +187,13 @@ impl Ledger {
         Ok(id)
     }
 
+    /// Forget the trials added after the ledger held `len` trials and its next id was
+    /// `next_id` (an undone `ask`: those trials were appended last, with new ids).
+    pub(crate) fn truncate(&mut self, len: usize, next_id: u64) {
+        self.trials.truncate(len);
+        self.next_id = next_id;
+    }
+
     fn index(&self, id: u64) -> Option<usize> {
         self.trials.binary_search_by_key(&id, |t| t.id).ok()
     }

@@ -22,7 +22,7 @@
 
 use crate::acqopt::{AcquisitionOptimizer, DuplicateFilter, GpAcquisition};
 use crate::acquisition::{AcqContext, Acquisition};
-use crate::cancel::{Interrupt, Never};
+use crate::cancel::{Interrupt, Never, check};
 use crate::design::Design;
 use crate::error::{Error, Result};
 use crate::fall::{self, FallAware, FallConfig};
@@ -527,8 +527,30 @@ impl Optimizer {
         Ok(self.classifier.as_ref())
     }
 
+    /// [`Optimizer::fall_model`] polling `interrupt` before and after a refit of the fall
+    /// model (the classifier's own fit does not poll). A fit that completed stays cached even
+    /// if the interrupt fires after it: it is the fit the next call would make.
+    fn fall_model_with(&mut self, interrupt: &dyn Interrupt) -> Result<Option<&GpClassifier>> {
+        if !self.classifier_current {
+            check(interrupt)?;
+            self.fall_model()?;
+            check(interrupt)?;
+        }
+        Ok(self.classifier.as_ref())
+    }
+
     /// `P(fall | x)` at points `x` (user units, row-major m × d); NaN without a fall model.
     pub fn fall_probability(&mut self, x: &[f64]) -> Result<Vec<f64>> {
+        self.fall_probability_with_interrupt(x, &Never)
+    }
+
+    /// [`Optimizer::fall_probability`] polling `interrupt` around the fall-model refit;
+    /// [`Error::Interrupted`] once it fires.
+    pub fn fall_probability_with_interrupt(
+        &mut self,
+        x: &[f64],
+        interrupt: &dyn Interrupt,
+    ) -> Result<Vec<f64>> {
         if !x.len().is_multiple_of(self.d) {
             return Err(Error::invalid(
                 "X",
@@ -541,7 +563,7 @@ impl Optimizer {
             }
         }
         let us: Vec<Vec<f64>> = x.chunks_exact(self.d).map(|p| self.to_unit(p)).collect();
-        let Some(clf) = self.fall_model()? else {
+        let Some(clf) = self.fall_model_with(interrupt)? else {
             return Ok(vec![f64::NAN; us.len()]);
         };
         let mut ws = clf.workspace();
@@ -740,13 +762,9 @@ impl Optimizer {
     }
 
     /// Bring the GP up to date with all observations: a MAP refit when due, otherwise
-    /// incremental rank-one extensions with the current hyperparameters.
-    fn update_model(&mut self) -> Result<()> {
-        self.update_model_with(&Never)
-    }
-
-    /// [`Optimizer::update_model`] polling `interrupt` in the MAP refit. An interrupted refit
-    /// leaves the model as it was (the next call redoes the same refit).
+    /// incremental rank-one extensions with the current hyperparameters; `interrupt` is
+    /// polled in the MAP refit. An interrupted refit leaves the model as it was (the next
+    /// call redoes the same refit).
     fn update_model_with(&mut self, interrupt: &dyn Interrupt) -> Result<()> {
         let n = self.n_obs();
         if n == 0 || (self.gp.is_some() && self.n_in_gp == n) {
@@ -840,7 +858,9 @@ impl Optimizer {
         }
         if self.init_used < self.init_points.len() {
             let u = self.init_points[self.init_used].clone();
-            let p_fall = self.fall_model()?.map(|c| c.prob(&u, &mut c.workspace()));
+            let p_fall = self
+                .fall_model_with(interrupt)?
+                .map(|c| c.prob(&u, &mut c.workspace()));
             let (mean, std, band95) = if self.n_obs() > 0 {
                 self.update_model_with(interrupt)?;
                 let gp = self.gp.as_ref().expect("model updated");
@@ -880,7 +900,7 @@ impl Optimizer {
             });
         }
         self.update_model_with(interrupt)?;
-        self.fall_model()?;
+        self.fall_model_with(interrupt)?;
         let clf = self.classifier.as_ref();
         let base = self.gp.as_ref().expect("model updated");
         let believer;
@@ -1034,13 +1054,26 @@ impl Optimizer {
     /// a fall model, only points with `P(fall) <= FallConfig::recommend_risk` compete; if
     /// there is none, the point of lowest `P(fall)`.
     pub fn recommend(&mut self) -> Result<Recommendation> {
-        self.recommend_among(None)
+        self.recommend_among(None, &Never)
     }
 
-    /// [`Optimizer::recommend`] among the observations `i` with `allowed[i]` (length
-    /// [`Optimizer::n_obs`]; e.g. the trials that succeeded); all of them when none is allowed
-    /// or `allowed` is `None`.
-    pub fn recommend_among(&mut self, allowed: Option<&[bool]>) -> Result<Recommendation> {
+    /// [`Optimizer::recommend`] polling `interrupt` in the MAP refit and around the
+    /// fall-model refit; [`Error::Interrupted`] once it fires (the optimizer stays as it was).
+    pub fn recommend_with_interrupt(
+        &mut self,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Recommendation> {
+        self.recommend_among(None, interrupt)
+    }
+
+    /// [`Optimizer::recommend_with_interrupt`] among the observations `i` with `allowed[i]`
+    /// (length [`Optimizer::n_obs`]; e.g. the trials that succeeded); all of them when none
+    /// is allowed or `allowed` is `None`.
+    pub fn recommend_among(
+        &mut self,
+        allowed: Option<&[bool]>,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Recommendation> {
         if self.n_obs() == 0 {
             return Err(Error::invalid("recommend", "no observations yet"));
         }
@@ -1057,8 +1090,8 @@ impl Optimizer {
             ));
         }
         let usable = |i: usize| allowed.is_none_or(|a| a[i] || !a.contains(&true));
-        self.update_model()?;
-        self.fall_model()?;
+        self.update_model_with(interrupt)?;
+        self.fall_model_with(interrupt)?;
         let gp = self.gp.as_ref().expect("model updated");
         let d = self.d;
         let p_fall: Vec<f64> = match &self.classifier {
@@ -1119,6 +1152,16 @@ impl Optimizer {
     /// Posterior mean and std of the latent objective at points `x` (user units, row-major
     /// m × d), in user units.
     pub fn predict(&mut self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        self.predict_with_interrupt(x, &Never)
+    }
+
+    /// [`Optimizer::predict`] polling `interrupt` in the MAP refit; [`Error::Interrupted`]
+    /// once it fires (the optimizer stays as it was).
+    pub fn predict_with_interrupt(
+        &mut self,
+        x: &[f64],
+        interrupt: &dyn Interrupt,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
         if !x.len().is_multiple_of(self.d) {
             return Err(Error::invalid(
                 "X",
@@ -1131,7 +1174,7 @@ impl Optimizer {
                 "no observations yet: nothing to predict from",
             ));
         }
-        self.update_model()?;
+        self.update_model_with(interrupt)?;
         let gp = self.gp.as_ref().expect("model updated");
         let mut ws = gp.workspace();
         let m = x.len() / self.d;
@@ -1156,10 +1199,19 @@ impl Optimizer {
     /// The fitted GP in model units (inputs in the unit cube, outputs transformed), with the
     /// fitted output transform; `None` before any observation.
     pub fn model(&mut self) -> Result<Option<(&GaussianProcess, &FittedTransform)>> {
+        self.model_with_interrupt(&Never)
+    }
+
+    /// [`Optimizer::model`] polling `interrupt` in the MAP refit; [`Error::Interrupted`] once
+    /// it fires (the optimizer stays as it was).
+    pub fn model_with_interrupt(
+        &mut self,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Option<(&GaussianProcess, &FittedTransform)>> {
         if self.n_obs() == 0 {
             return Ok(None);
         }
-        self.update_model()?;
+        self.update_model_with(interrupt)?;
         Ok(self.gp.as_ref().map(|g| (g, &self.transform)))
     }
 

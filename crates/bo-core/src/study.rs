@@ -13,7 +13,15 @@
 //! finished trials in the order they were told (corrections applied in place), failed ones
 //! as the policy says, retracted ones left out. A correction rebuilds the model's data from
 //! that rule, keeping the fitted hyperparameters as the warm start of the next fit.
+//!
+//! Cancellation ([`crate::cancel`]): the calls that fit a model ([`Study::ask`],
+//! [`Study::recommend`], [`Study::predict`], [`Study::model`], [`Study::fall_probability`])
+//! have `_with_interrupt` variants that stop with [`Error::Interrupted`] at the next poll
+//! once the interrupt fires, leaving the study as it was: nothing is handed out and the next
+//! call returns what an uninterrupted one would have. The other calls (tell, corrections,
+//! resume) only record data and never fit, so they have nothing to interrupt.
 
+use crate::cancel::{Interrupt, Never};
 use crate::error::{Error, Result};
 use crate::gp::GaussianProcess;
 use crate::ledger::{Ledger, Outcome, Trial, TrialSource, TrialState};
@@ -68,6 +76,16 @@ pub struct Asked {
     /// The optimizer state after choosing it (what a journal needs to resume); `None` for a
     /// trial offered again or before the first fit.
     pub state: Option<OptimizerState>,
+}
+
+/// What [`Study::ask`] changes in a study besides caches: taken by
+/// [`Study::ask_checkpoint`], restored by [`Study::undo_ask`].
+#[derive(Debug, Clone)]
+pub struct AskCheckpoint {
+    reoffer: VecDeque<u64>,
+    n_trials: usize,
+    next_id: u64,
+    init_used: usize,
 }
 
 /// Bayesian optimization of one box under one set of [`Settings`], with its trial ledger.
@@ -212,6 +230,50 @@ impl Study {
     /// first; new ones are chosen with every open trial held in the model at its predicted
     /// mean (kriging believer), so a batch spreads out.
     pub fn ask(&mut self, n: usize) -> Result<Vec<Asked>> {
+        self.ask_with_interrupt(n, &Never)
+    }
+
+    /// [`Study::ask`] polling `interrupt` in the model refits and the acquisition searches.
+    /// A batch is all or nothing: on [`Error::Interrupted`] (or any other error) the trials
+    /// already chosen for it are withdrawn from the ledger, the initial design and the queue
+    /// of trials to offer again are restored, and the next `ask` returns what an
+    /// uninterrupted one would have (the model fits done on the way are kept: they are the
+    /// ones that call makes).
+    pub fn ask_with_interrupt(
+        &mut self,
+        n: usize,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Vec<Asked>> {
+        let checkpoint = self.ask_checkpoint();
+        let r = self.ask_batch(n, interrupt);
+        if r.is_err() {
+            self.undo_ask(checkpoint);
+        }
+        r
+    }
+
+    /// The state [`Study::undo_ask`] returns to: take it just before an `ask`.
+    pub fn ask_checkpoint(&self) -> AskCheckpoint {
+        AskCheckpoint {
+            reoffer: self.reoffer.clone(),
+            n_trials: self.ledger.trials().len(),
+            next_id: self.ledger.next_id(),
+            init_used: self.opt.init_used(),
+        }
+    }
+
+    /// Undo the `ask` calls made since `checkpoint` was taken, with nothing else in between
+    /// (for a caller that gives up on a batch that did complete, e.g. when Ctrl-C arrived as
+    /// it returned): their trials leave the ledger, the initial design and the queue of
+    /// trials to offer again are as they were, and the next `ask` returns the same batch.
+    pub fn undo_ask(&mut self, checkpoint: AskCheckpoint) {
+        self.ledger
+            .truncate(checkpoint.n_trials, checkpoint.next_id);
+        self.reoffer = checkpoint.reoffer;
+        self.opt.set_init_used(checkpoint.init_used);
+    }
+
+    fn ask_batch(&mut self, n: usize, interrupt: &dyn Interrupt) -> Result<Vec<Asked>> {
         let mut out = Vec::with_capacity(n);
         while out.len() < n {
             let Some(id) = self.reoffer.pop_front() else {
@@ -234,7 +296,7 @@ impl Study {
                 pending.extend_from_slice(&self.ledger.get(*id)?.x);
             }
             self.sync_falls()?;
-            let s = self.opt.ask(&pending)?;
+            let s = self.opt.ask_with_interrupt(&pending, interrupt)?;
             let source = match s.source {
                 Source::Init => TrialSource::Init,
                 Source::Bo => TrialSource::Bo,
@@ -534,6 +596,14 @@ impl Study {
 
     /// The recommendation (see [`Optimizer::recommend`]).
     pub fn recommend(&mut self) -> Result<Recommendation> {
+        self.recommend_with_interrupt(&Never)
+    }
+
+    /// [`Study::recommend`] polling `interrupt` in the model refits.
+    pub fn recommend_with_interrupt(
+        &mut self,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Recommendation> {
         if self.opt.n_obs() == 0 {
             return Err(Error::invalid(
                 "recommend",
@@ -548,7 +618,8 @@ impl Study {
             ok.push(self.ledger.get(*id)?.state == TrialState::Ok);
         }
         let aligned = ok.len() == self.opt.n_obs();
-        self.opt.recommend_among(aligned.then_some(ok.as_slice()))
+        self.opt
+            .recommend_among(aligned.then_some(ok.as_slice()), interrupt)
     }
 
     /// Hand the fall data of the ledger to the optimizer's fall model.
@@ -563,18 +634,44 @@ impl Study {
     /// `P(fall | x)` of the fall model at the row-major points `x` (m × d, user units); NaN
     /// without a fall model or before any trial reported falls.
     pub fn fall_probability(&mut self, x: &[f64]) -> Result<Vec<f64>> {
+        self.fall_probability_with_interrupt(x, &Never)
+    }
+
+    /// [`Study::fall_probability`] polling `interrupt` around the fall-model refit.
+    pub fn fall_probability_with_interrupt(
+        &mut self,
+        x: &[f64],
+        interrupt: &dyn Interrupt,
+    ) -> Result<Vec<f64>> {
         self.sync_falls()?;
-        self.opt.fall_probability(x)
+        self.opt.fall_probability_with_interrupt(x, interrupt)
     }
 
     /// Posterior mean and std (user units) at the row-major points `x` (m × d).
     pub fn predict(&mut self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
-        self.opt.predict(x)
+        self.predict_with_interrupt(x, &Never)
+    }
+
+    /// [`Study::predict`] polling `interrupt` in the model refit.
+    pub fn predict_with_interrupt(
+        &mut self,
+        x: &[f64],
+        interrupt: &dyn Interrupt,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        self.opt.predict_with_interrupt(x, interrupt)
     }
 
     /// The fitted model and its output transform (`None` before any data).
     pub fn model(&mut self) -> Result<Option<(&GaussianProcess, &FittedTransform)>> {
-        self.opt.model()
+        self.model_with_interrupt(&Never)
+    }
+
+    /// [`Study::model`] polling `interrupt` in the model refit.
+    pub fn model_with_interrupt(
+        &mut self,
+        interrupt: &dyn Interrupt,
+    ) -> Result<Option<(&GaussianProcess, &FittedTransform)>> {
+        self.opt.model_with_interrupt(interrupt)
     }
 
     /// The optimizer state a journal records with each ask.

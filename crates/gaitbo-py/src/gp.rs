@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::to_py_err;
+use crate::signals::run_interruptibly;
 
 /// `(mean, variance)` arrays returned by `predict`.
 type MeanVar<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
@@ -166,6 +167,7 @@ impl GpModel {
 
     /// MAP (ML if `prior` is None) hyperparameter fit starting from the current values.
     /// `prior`: 6 numbers as from `gp_default_prior()`; `bounds`: 3 pairs. Returns a dict report.
+    /// Ctrl-C stops it within one L-BFGS-B iteration with `KeyboardInterrupt`.
     #[pyo3(signature = (prior, bounds, restarts=5, seed=0))]
     fn optimize<'py>(
         &mut self,
@@ -183,9 +185,14 @@ impl GpModel {
             ..FitOptions::default()
         };
         let inner = &mut self.inner;
-        let report = py
-            .detach(|| inner.optimize_hyperparameters(&opts))
-            .map_err(to_py_err)?;
+        let run = run_interruptibly(py, |stop| {
+            inner.optimize_hyperparameters_with_interrupt(&opts, stop)
+        });
+        // Ctrl-C: the handler's exception, the model left as it was.
+        if let Some(e) = run.signal {
+            return Err(e);
+        }
+        let report = run.result.map_err(to_py_err)?;
         let out = PyDict::new(py);
         out.set_item("best", report.best)?;
         out.set_item("log_posterior", report.log_posterior)?;

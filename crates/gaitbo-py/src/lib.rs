@@ -14,6 +14,7 @@ mod lbfgs;
 mod lqr;
 mod optimizer;
 mod rmp;
+mod signals;
 
 /// The compiled core of gaitbo. Import `gaitbo`, not this module.
 #[pymodule]

@@ -6,6 +6,7 @@
 //! setting and the value.
 
 use crate::convert::to_py_err;
+use crate::signals::{Interruptible, run_interruptibly};
 use bo_core::ledger::{Outcome, Trial};
 use bo_core::optimizer::OptimizerState;
 use bo_core::settings::{FIELDS, SETTINGS_VERSION, Settings};
@@ -294,14 +295,6 @@ impl PyStudy {
         })
     }
 
-    /// An independent copy (ledger and model): lets a long call run on the copy while the
-    /// original stays usable if the caller gives up on it (Ctrl-C).
-    fn copy(&self) -> PyStudy {
-        PyStudy {
-            inner: self.inner.clone(),
-        }
-    }
-
     /// The settings in force.
     #[getter]
     fn config(&self) -> PyConfig {
@@ -342,9 +335,17 @@ impl PyStudy {
     /// `mean`, `std`, `acquisition`, `lower95`, `upper95`, and `p_fall` with a fall model;
     /// `None` for a trial offered again)
     /// and `state` (the optimizer state to journal; `None` if there is nothing new).
+    /// Ctrl-C stops it promptly with `KeyboardInterrupt`, handing out nothing: the next call
+    /// returns the same trials.
     fn ask<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let checkpoint = self.inner.ask_checkpoint();
         let inner = &mut self.inner;
-        let asked = py.detach(|| inner.ask(n)).map_err(to_py_err)?;
+        let run = run_interruptibly(py, |stop| inner.ask_with_interrupt(n, stop));
+        if let (Some(_), Ok(_)) = (&run.signal, &run.result) {
+            // The batch completed as the signal arrived: the signal wins, nothing is handed out.
+            self.inner.undo_ask(checkpoint);
+        }
+        let asked = finish(run)?;
         let mut out = Vec::with_capacity(asked.len());
         for a in asked {
             let d = PyDict::new(py);
@@ -500,7 +501,9 @@ impl PyStudy {
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, f64)> {
         let inner = &mut self.inner;
-        let r = py.detach(|| inner.recommend()).map_err(to_py_err)?;
+        let r = finish(run_interruptibly(py, |stop| {
+            inner.recommend_with_interrupt(stop)
+        }))?;
         Ok((PyArray1::from_vec(py, r.x), r.mean, r.std))
     }
 
@@ -513,9 +516,9 @@ impl PyStudy {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let xs = rows(&x, self.inner.dim(), "X")?;
         let inner = &mut self.inner;
-        let p = py
-            .detach(|| inner.fall_probability(&xs))
-            .map_err(to_py_err)?;
+        let p = finish(run_interruptibly(py, |stop| {
+            inner.fall_probability_with_interrupt(&xs, stop)
+        }))?;
         Ok(PyArray1::from_vec(py, p))
     }
 
@@ -527,7 +530,9 @@ impl PyStudy {
     ) -> PyResult<MeanStd<'py>> {
         let xs = rows(&x, self.inner.dim(), "X")?;
         let inner = &mut self.inner;
-        let (m, s) = py.detach(|| inner.predict(&xs)).map_err(to_py_err)?;
+        let (m, s) = finish(run_interruptibly(py, |stop| {
+            inner.predict_with_interrupt(&xs, stop)
+        }))?;
         Ok((PyArray1::from_vec(py, m), PyArray1::from_vec(py, s)))
     }
 
@@ -544,6 +549,11 @@ impl PyStudy {
             let (l, w) = self.inner.optimizer().scaling();
             (l.to_vec(), w.to_vec())
         };
+        // Fit (interruptibly) first; the second call only reads the up-to-date model.
+        let inner = &mut self.inner;
+        finish(run_interruptibly(py, |stop| {
+            inner.model_with_interrupt(stop).map(|_| ())
+        }))?;
         let m = self.inner.model().map_err(to_py_err)?;
         let Some((gp, tr)) = m else { return Ok(None) };
         let d = PyDict::new(py);
@@ -558,6 +568,15 @@ impl PyStudy {
         d.set_item("scale", tr.scale())?;
         d.set_item("kernel", kernel)?;
         Ok(Some(d))
+    }
+}
+
+/// The Python outcome of an interruptible call: the signal handler's exception if one was
+/// raised (whatever the work returned), else the work's result.
+fn finish<T>(run: Interruptible<T>) -> PyResult<T> {
+    match run.signal {
+        Some(e) => Err(e),
+        None => run.result.map_err(to_py_err),
     }
 }
 

@@ -99,6 +99,8 @@ struct Objective<'a> {
     kinv: DMatrix<f64>,
     alpha: Vec<f64>,
     u: Vec<f64>,
+    /// Polled between the factorization and the gradient, the two O(n³) halves of `eval`.
+    interrupt: &'a dyn Interrupt,
 }
 
 impl<'a> Objective<'a> {
@@ -119,6 +121,7 @@ impl<'a> Objective<'a> {
             kinv: DMatrix::zeros(n, n),
             alpha: Vec::with_capacity(n),
             u: Vec::with_capacity(n),
+            interrupt: &Never,
         }
     }
 
@@ -143,6 +146,7 @@ impl<'a> Objective<'a> {
         factor_with_jitter(&self.k, &mut self.l)?;
         let (_, fit) = solve_alpha(&self.l, self.y, self.mean, &mut self.alpha, &mut self.u);
         let lml = lml_from_parts(&self.l, fit);
+        crate::cancel::check(self.interrupt)?;
         lml_gradient(
             self.kind,
             sf2,
@@ -211,9 +215,9 @@ impl GaussianProcess {
     }
 
     /// [`GaussianProcess::optimize_hyperparameters`] that polls `interrupt` before every
-    /// start and every L-BFGS-B iteration ([`crate::cancel`]). Once it fires, the starts
-    /// still running stop at their next iteration, the starts not yet begun do not begin,
-    /// and the call returns [`Error::Interrupted`] with the GP unchanged.
+    /// start, every L-BFGS-B iteration, and before and inside every evaluation of the log
+    /// posterior, between its factorization and its gradient ([`crate::cancel`]). Once it fires, the starts still running stop at their next
+    /// evaluation, the starts not yet begun do not begin, and the call returns [`Error::Interrupted`] with the GP unchanged.
     pub fn optimize_hyperparameters_with_interrupt(
         &mut self,
         opts: &FitOptions,
@@ -262,9 +266,16 @@ impl GaussianProcess {
                 };
             }
             let mut obj = Objective::new(gp, opts.prior.as_ref());
+            obj.interrupt = interrupt;
             let mut nfev = 0usize;
             let res = minimize_with_interrupt(
                 |t: &[f64], g: &mut [f64]| {
+                    // Also before every evaluation of the line search: with thousands of
+                    // points one evaluation (a Cholesky factorization) takes a good part of a
+                    // second, and an iteration can take several.
+                    if interrupt.should_stop() {
+                        return Err(Error::Interrupted);
+                    }
                     nfev += 1;
                     // A trial θ where K cannot be factorized or the value overflows is reported
                     // as +inf: L-BFGS-B then shortens the step instead of giving up the start.
