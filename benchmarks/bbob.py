@@ -35,11 +35,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -52,6 +50,7 @@ import numpy as np
 if os.path.dirname(os.path.abspath(__file__)) not in sys.path:
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peer_libs  # noqa: E402
+import records  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "benchmarks" / "data" / "bbob"
@@ -224,7 +223,7 @@ def run_one(
         "overhead_s": round(overhead, 3),
         "wall_s": round(wall, 3),
         "version": peer_libs.version(method),
-        "commit": _commit(),
+        "commit": records.commit(),
         "load_1min": round(load, 2),
         "machine": f"{platform.machine()} {os.cpu_count()} cpus",
         "date": time.strftime("%Y-%m-%d"),
@@ -236,20 +235,6 @@ def variant_name(noise: float) -> str:
     return "noiseless" if noise == 0 else f"noisy{noise:g}"
 
 
-@lru_cache(maxsize=1)
-def _commit() -> str:
-    try:
-        r = subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        return r.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 # ----------------------------------------------------------------------------- storage
 def _key(r: dict[str, Any]) -> tuple:
     return (r["method"], r["variant"], r["function"], r["dim"], r["instance"], r["budget"])
@@ -257,35 +242,12 @@ def _key(r: dict[str, Any]) -> tuple:
 
 def load(out: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Every record of ``<out>/*.jsonl`` (a line torn by a kill is skipped)."""
-    recs = []
-    for path in sorted(Path(out).glob("*.jsonl")):
-        for line in path.read_text().splitlines():
-            if line.strip():
-                try:
-                    recs.append(json.loads(line))
-                except json.JSONDecodeError:
-                    pass
-    return recs
+    return records.read(sorted(Path(out).glob("*.jsonl")))
 
 
 def append(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
-    """Append one record to ``<out>/<variant>-<method>.jsonl`` durably."""
-    import fcntl
-
-    path = Path(out) / f"{rec['variant']}-{rec['method']}.jsonl"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a+") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        fh.seek(0, os.SEEK_END)
-        if fh.tell() > 0:
-            fh.seek(fh.tell() - 1)
-            torn = fh.read(1) != "\n"  # a line cut by a kill: end it, keep this record whole
-            fh.seek(0, os.SEEK_END)
-            if torn:
-                fh.write("\n")
-        fh.write(json.dumps(rec) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    """Append one record to ``<out>/<variant>-<method>.jsonl`` durably (:func:`records.append`)."""
+    records.append(Path(out) / f"{rec['variant']}-{rec['method']}.jsonl", rec)
 
 
 # ----------------------------------------------------------------------------- report

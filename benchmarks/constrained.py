@@ -75,11 +75,9 @@ virtualenv):
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -92,6 +90,7 @@ import numpy as np
 if os.path.dirname(os.path.abspath(__file__)) not in sys.path:
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peer_libs  # noqa: E402
+import records  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "benchmarks" / "data" / "constrained"
@@ -309,19 +308,6 @@ def _versions(method: str) -> dict[str, str]:
     return out
 
 
-def _commit() -> str:
-    try:
-        r = subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        return r.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def run_one(
     problem: str, method: str, seed: int, *, evals: int | None = None, n_init: int = 3
 ) -> dict[str, Any]:
@@ -365,7 +351,7 @@ def run_one(
         "x": [[round(float(v), 5) for v in x] for x in xs],
         "wall_s": round(wall, 2),
         "versions": _versions(method),
-        "commit": _commit(),
+        "commit": records.commit(),
         "load_1min": round(load_avg, 2),
         "machine": f"{platform.machine()} {os.cpu_count()} cpus",
         "date": time.strftime("%Y-%m-%d"),
@@ -379,37 +365,12 @@ def _key(r: dict[str, Any]) -> tuple:
 
 def load(out: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Every record of every ``<out>/<problem>/*.jsonl`` (a line torn by a kill is skipped)."""
-    recs = []
-    for path in sorted(Path(out).glob("*/*.jsonl")):
-        for line in path.read_text().splitlines():
-            line = line.strip()
-            if line:
-                try:
-                    recs.append(json.loads(line))
-                except json.JSONDecodeError:
-                    pass
-    return recs
+    return records.read(sorted(Path(out).glob("*/*.jsonl")))
 
 
 def append(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
-    """Append one record to ``<out>/<problem>/<method>.jsonl`` durably (a lock keeps lines
-    whole)."""
-    import fcntl
-
-    path = Path(out) / rec["problem"] / f"{rec['method']}.jsonl"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a+") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        fh.seek(0, os.SEEK_END)
-        if fh.tell() > 0:
-            fh.seek(fh.tell() - 1)
-            torn = fh.read(1) != "\n"  # a line cut by a kill: end it, keep this record whole
-            fh.seek(0, os.SEEK_END)
-            if torn:
-                fh.write("\n")
-        fh.write(json.dumps(rec) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    """Append one record to ``<out>/<problem>/<method>.jsonl`` durably (:func:`records.append`)."""
+    records.append(Path(out) / rec["problem"] / f"{rec['method']}.jsonl", rec)
 
 
 # ----------------------------------------------------------------------------- report
@@ -478,7 +439,8 @@ def report(
         seeds = sorted({r["seed"] for k in keys for r in groups[k]})
         lines.append("")
         lines.append(
-            f"Seeds {_seed_text(seeds)} (the seeds column: how many of them each method ran); "
+            f"Seeds {records.seed_text(seeds)} (the seeds column: how many of them each "
+            "method ran); "
             f"the first {keys[0][2]} evaluations are the same uniform "
             "random points for every method of a seed; regret = best feasible value - optimum; "
             "a run without a feasible point, or an infeasible recommendation, counts as worse "
@@ -490,25 +452,8 @@ def report(
     return "\n\n".join(blocks)
 
 
-def _seed_text(seeds: list[int]) -> str:
-    if seeds and seeds == list(range(seeds[0], seeds[-1] + 1)):
-        return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
-    return ", ".join(map(str, seeds))
-
-
 # ----------------------------------------------------------------------------- main
-def parse_seeds(text: str) -> list[int]:
-    """``3-7`` -> 3..7; ``1,4,5`` -> those; ``4`` -> seed 4 alone."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            a, sep, b = part.partition("-")
-            out.extend(range(int(a), int(b) + 1) if sep else [int(a)])
-    except ValueError:
-        raise ValueError(f"seeds: expected A-B, a comma list or one seed, got {text!r}") from None
-    if not out or min(out) < 0:
-        raise ValueError(f"seeds: expected non-negative seeds, got {text!r}")
-    return out
+parse_seeds = records.parse_seeds
 
 
 def _names(text: str, known: tuple[str, ...], what: str) -> list[str]:

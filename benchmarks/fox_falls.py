@@ -46,11 +46,9 @@ from __future__ import annotations
 
 import argparse
 import inspect
-import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -61,6 +59,7 @@ import numpy as np
 if os.path.dirname(os.path.abspath(__file__)) not in sys.path:
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import peer_libs  # noqa: E402
+import records  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "benchmarks" / "data" / "fox_falls"
@@ -163,19 +162,6 @@ def _versions(method: str) -> dict[str, str]:
     return out
 
 
-def _commit() -> str:
-    try:
-        r = subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        return r.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def run_one(
     method: str,
     seed: int,
@@ -226,7 +212,7 @@ def run_one(
         "optimization_s": round(t_opt, 2),
         "wall_s": round(wall, 2),
         "versions": _versions(method),
-        "commit": _commit(),
+        "commit": records.commit(),
         "load_1min": round(load, 2),
         "machine": f"{platform.machine()} {os.cpu_count()} cpus",
         "date": time.strftime("%Y-%m-%d"),
@@ -247,36 +233,12 @@ def _key(r: dict[str, Any]) -> tuple:
 
 def load(out: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Every record of every ``<out>/*.jsonl`` (a line torn by a kill is skipped)."""
-    recs = []
-    for path in sorted(Path(out).glob("*.jsonl")):
-        for line in path.read_text().splitlines():
-            line = line.strip()
-            if line:
-                try:
-                    recs.append(json.loads(line))
-                except json.JSONDecodeError:
-                    pass
-    return recs
+    return records.read(sorted(Path(out).glob("*.jsonl")))
 
 
 def append(out: str | os.PathLike[str], rec: dict[str, Any]) -> None:
-    """Append one record to ``<out>/<method>.jsonl`` durably (a lock keeps lines whole)."""
-    import fcntl
-
-    path = Path(out) / f"{rec['method']}.jsonl"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a+") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        fh.seek(0, os.SEEK_END)
-        if fh.tell() > 0:
-            fh.seek(fh.tell() - 1)
-            torn = fh.read(1) != "\n"  # a line cut by a kill: end it, keep this record whole
-            fh.seek(0, os.SEEK_END)
-            if torn:
-                fh.write("\n")
-        fh.write(json.dumps(rec) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    """Append one record to ``<out>/<method>.jsonl`` durably (:func:`records.append`)."""
+    records.append(Path(out) / f"{rec['method']}.jsonl", rec)
 
 
 # ----------------------------------------------------------------------------- report
@@ -328,7 +290,7 @@ def report(out: str | os.PathLike[str], methods: list[str] | None = None) -> str
     seeds = sorted({r["seed"] for k in keys for r in groups[k]})
     lines.append("")
     lines.append(
-        f"Seeds {_seed_text(seeds)}; 3 x 12-s runs per trial, the first {keys[0][2]} trials "
+        f"Seeds {records.seed_text(seeds)}; 3 x 12-s runs per trial, the first {keys[0][2]} trials "
         "uniform random; a trial falls if any of its runs falls; a trial walks if all three runs "
         f"are faster than {WALK_SPEED} m/s without a fall; the check walks the recommended gait "
         "on fresh noise, and walks if none of its walks falls and each is at least 0.1 m/s fast "
@@ -373,25 +335,8 @@ def figure(out: str | os.PathLike[str], methods: list[str], path: str | os.PathL
         save(fig, path)
 
 
-def _seed_text(seeds: list[int]) -> str:
-    if seeds and seeds == list(range(seeds[0], seeds[-1] + 1)):
-        return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
-    return ", ".join(map(str, seeds))
-
-
 # ----------------------------------------------------------------------------- main
-def parse_seeds(text: str) -> list[int]:
-    """``3-7`` -> 3..7; ``1,4,5`` -> those; ``4`` -> seed 4 alone."""
-    try:
-        out: list[int] = []
-        for part in text.split(","):
-            a, sep, b = part.partition("-")
-            out.extend(range(int(a), int(b) + 1) if sep else [int(a)])
-    except ValueError:
-        raise ValueError(f"seeds: expected A-B, a comma list or one seed, got {text!r}") from None
-    if not out or min(out) < 0:
-        raise ValueError(f"seeds: expected non-negative seeds, got {text!r}")
-    return out
+parse_seeds = records.parse_seeds
 
 
 def main(argv: list[str] | None = None) -> int:
