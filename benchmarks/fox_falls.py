@@ -18,10 +18,10 @@ every method). Recorded per (method, seed):
 
 Methods (``METHODS``):
 
-* ``paper``: ``gaitbo fox`` with its shipped settings (``gaitbo.experiments.fox.run_bo``, strategy
-  ``paper`` when the function takes a ``strategy``), recommendation ``opt.recommend()``;
+* ``paper``: ``gaitbo fox --strategy paper`` (``gaitbo.experiments.fox.run_bo``), recommendation
+  ``opt.recommend()``;
 * ``fox-<strategy>``: ``run_bo(strategy=<strategy>)``, for the fall-aware strategies of
-  ``gaitbo fox --strategy`` (refused while ``run_bo`` has no such argument);
+  ``gaitbo fox --strategy`` (an unknown strategy is refused by ``run_bo``);
 * the libraries of ``peer_libs`` through their ask/tell adapters, objective ``y`` = eq. 13:
   ``random``, ``gaitbo`` (``BayesOpt`` defaults), ``optuna-tpe``, ``optuna-gp``, ``ax``, and
   with the suffix ``-falls`` the same library told every trial's falls: as an infeasible trial
@@ -45,7 +45,6 @@ The peers need the ``bench`` extra (``pip install "gaitbo[bench]"``).
 from __future__ import annotations
 
 import argparse
-import inspect
 import math
 import os
 import platform
@@ -101,15 +100,7 @@ def _run_fox(strategy: str, seed: int, evals: int, n_init: int) -> tuple[np.ndar
     run speeds, run falls)."""
     from gaitbo.experiments import fox as fe
 
-    kw: dict[str, Any] = {}
-    if "strategy" in inspect.signature(fe.run_bo).parameters:
-        kw["strategy"] = strategy
-    elif strategy != "paper":
-        raise ValueError(
-            f"method fox-{strategy}: gaitbo.experiments.fox.run_bo has no `strategy` argument "
-            "in this version of gaitbo"
-        )
-    opt, records = fe.run_bo(evals=evals, seed=seed, n_init=n_init, **kw)
+    opt, records = fe.run_bo(evals=evals, seed=seed, n_init=n_init, strategy=strategy)
     trials = [
         (
             float(r["mean_velocity"]),

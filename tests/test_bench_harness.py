@@ -207,15 +207,9 @@ def test_fox_falls_refuses_unknown_methods_and_seeds(capsys):
     assert "seeds: expected" in capsys.readouterr().err
 
 
-def test_fox_strategies_need_run_bo_to_take_one():
-    import inspect
-
-    from gaitbo.experiments import fox as fe
-
-    if "strategy" in inspect.signature(fe.run_bo).parameters:
-        pytest.skip("run_bo takes a strategy in this version")
-    with pytest.raises(ValueError, match="run_bo has no `strategy` argument"):
-        fox_falls.run_one("fox-fall-aware", 0, evals=3, n_init=3)
+def test_an_unknown_fox_strategy_is_refused_by_name():
+    with pytest.raises(ValueError, match="strategy: unknown value 'nope'"):
+        fox_falls.run_one("fox-nope", 0, evals=3, n_init=3)
 
 
 # ----------------------------------------------------------------------------- BBOB
